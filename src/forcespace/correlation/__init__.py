@@ -1,0 +1,1 @@
+"""forcespace.correlation."""

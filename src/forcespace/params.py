@@ -1,0 +1,187 @@
+"""Base class and validators for the frozen parameter sets of every stage.
+
+Each stage's parameters are a frozen dataclass deriving from :class:`Params`.
+Validation happens at construction (``__post_init__`` calls :meth:`Params.validate`),
+so an invalid parameter set cannot exist. :meth:`Params.from_mapping` builds one
+from a TOML table, rejecting unknown keys and wrong types with a message that
+names the key; ranges are checked by the helpers below, whose messages name the
+parameter and its allowed range.
+
+>>> from dataclasses import dataclass
+>>> @dataclass(frozen=True)
+... class Demo(Params):
+...     phi: float = 0.78
+...     def validate(self) -> None:
+...         require_range("phi", self.phi, 0.0, 0.9, lo_open=True, hi_open=True)
+>>> Demo.from_mapping({"phi": 0.8}).phi
+0.8
+>>> Demo(phi=1.2)
+Traceback (most recent call last):
+...
+forcespace.errors.ParameterError: phi=1.2 must lie in (0.0, 0.9)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, ClassVar, Self
+
+from forcespace.errors import ParameterError
+
+
+@dataclasses.dataclass(frozen=True)
+class Params:
+    """Base of every frozen parameter set. Subclasses override :meth:`validate`."""
+
+    STAGE: ClassVar[str] = ""
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise :class:`ParameterError` if any field is out of range."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data view (nested params become dicts, tuples become lists)."""
+        return _plain(dataclasses.asdict(self))
+
+    def canonical_json(self) -> str:
+        """Canonical JSON of the parameters (sorted keys, no whitespace), for hashing."""
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    def replace(self, **changes: Any) -> Self:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, Any], context: str = "") -> Self:
+        """Build from a mapping (e.g. a TOML table), checking keys and types.
+
+        ``context`` prefixes key names in error messages (e.g. ``"simulate."``).
+        """
+        hints = typing.get_type_hints(cls)
+        fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+        unknown = sorted(set(mapping) - set(fields))
+        if unknown:
+            allowed = ", ".join(sorted(fields))
+            raise ParameterError(
+                f"unknown key {context}{unknown[0]!s}; allowed keys: {allowed}"
+            )
+        values: dict[str, Any] = {}
+        for name, raw in mapping.items():
+            values[name] = _coerce(f"{context}{name}", raw, hints[name])
+        return cls(**values)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return repr(value)
+    if hasattr(value, "item") and callable(value.item):  # numpy scalar
+        return value.item()
+    return value
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _coerce(key: str, raw: Any, tp: Any) -> Any:
+    """Check ``raw`` against the annotation ``tp``; ints are accepted for floats."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        if raw is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _coerce(key, raw, arg)
+            except ParameterError as exc:
+                errors.append(str(exc))
+        raise ParameterError(errors[0] if errors else f"{key} has the wrong type")
+    if origin is typing.Literal:
+        if raw not in args:
+            allowed = ", ".join(repr(a) for a in args)
+            raise ParameterError(f"{key}={raw!r} must be one of {allowed}")
+        return raw
+    if origin is tuple:
+        if not isinstance(raw, (list, tuple)):
+            raise ParameterError(f"{key} must be a list, got {type(raw).__name__}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(f"{key}[{i}]", v, args[0]) for i, v in enumerate(raw))
+        if len(raw) != len(args):
+            raise ParameterError(f"{key} must have {len(args)} entries, got {len(raw)}")
+        return tuple(_coerce(f"{key}[{i}]", v, a) for i, (v, a) in enumerate(zip(raw, args)))
+    if isinstance(tp, type) and issubclass(tp, Params):
+        if not isinstance(raw, Mapping):
+            raise ParameterError(f"{key} must be a table")
+        return tp.from_mapping(raw, context=f"{key}.")
+    if tp is float:
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise ParameterError(f"{key} must be a number, got {raw!r}")
+        return float(raw)
+    if tp is int:
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            raise ParameterError(f"{key} must be an integer, got {raw!r}")
+        return raw
+    if tp is bool:
+        if not isinstance(raw, bool):
+            raise ParameterError(f"{key} must be true or false, got {raw!r}")
+        return raw
+    if tp is str:
+        if not isinstance(raw, str):
+            raise ParameterError(f"{key} must be a string, got {raw!r}")
+        return raw
+    if tp is Any:
+        return raw
+    if not isinstance(raw, tp):
+        raise ParameterError(f"{key} must be {_type_name(tp)}, got {raw!r}")
+    return raw
+
+
+def require_range(
+    name: str,
+    value: float,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> None:
+    """Raise ParameterError unless lo <= value <= hi (open ends excluded)."""
+    if isinstance(value, float) and math.isnan(value):
+        raise ParameterError(f"{name} is NaN")
+    ok = True
+    if lo is not None:
+        ok &= value > lo if lo_open else value >= lo
+    if hi is not None:
+        ok &= value < hi if hi_open else value <= hi
+    if not ok:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        lo_s = "-inf" if lo is None else f"{lo}"
+        hi_s = "inf" if hi is None else f"{hi}"
+        raise ParameterError(f"{name}={value} must lie in {left}{lo_s}, {hi_s}{right}")
+
+
+def require_positive(name: str, value: float) -> None:
+    """Raise ParameterError unless value > 0."""
+    require_range(name, value, 0.0, None, lo_open=True)
+
+
+def require_choice(name: str, value: Any, choices: tuple[Any, ...]) -> None:
+    """Raise ParameterError unless value is one of ``choices``."""
+    if value not in choices:
+        allowed = ", ".join(repr(c) for c in choices)
+        raise ParameterError(f"{name}={value!r} must be one of {allowed}")
