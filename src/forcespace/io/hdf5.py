@@ -23,6 +23,7 @@ import dataclasses
 import importlib
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any, TypeVar
@@ -53,11 +54,21 @@ def save_result(result: Any, path: str | Path) -> Path:
             handle.attrs["complete"] = False
             handle.flush()
             handle.attrs["complete"] = True
+        _fsync(tmp_name)
         os.replace(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
         raise
     return path
+
+
+def _fsync(name: str) -> None:
+    """Flush a closed file's data to disk, so a rename never exposes unwritten data."""
+    fd = os.open(name, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def load_result(path: str | Path, cls: type[T] | None = None) -> T:
@@ -74,7 +85,8 @@ def load_result(path: str | Path, cls: type[T] | None = None) -> T:
             raise IncompleteResultError(f"{path}: result was never marked complete")
         stored = str(handle.attrs.get(_CLASS_ATTR, ""))
         if cls is not None and stored != _class_path(cls):
-            raise DataFormatError(f"{path}: holds a {stored or 'unknown'}, expected {_class_path(cls)}")
+            expected = _class_path(cls)
+            raise DataFormatError(f"{path}: holds a {stored or 'unknown'}, expected {expected}")
         try:
             return _read_dataclass(handle, path)
         except DataFormatError:
@@ -97,15 +109,27 @@ def _class_path(cls: type) -> str:
 
 
 def _resolve_class(name: str, path: Path) -> type:
+    """The dataclass named ``module:qualname``.
+
+    Only forcespace modules are imported on demand; a class from another module
+    (e.g. a user's or a test's own result type) is resolved only if that module is
+    already imported, and whatever is resolved must be a dataclass.
+    """
     module_name, _, qualname = name.partition(":")
-    if not module_name.startswith("forcespace"):
-        raise DataFormatError(f"{path}: refuses to load class {name!r} from outside forcespace")
+    ours = module_name == "forcespace" or module_name.startswith("forcespace.")
+    if not ours and module_name not in sys.modules:
+        raise DataFormatError(
+            f"{path}: refuses to import {module_name!r} for class {name!r} "
+            "(only forcespace modules, or modules already imported, are used)"
+        )
     try:
-        obj: Any = importlib.import_module(module_name)
+        obj: Any = importlib.import_module(module_name) if ours else sys.modules[module_name]
         for part in qualname.split("."):
             obj = getattr(obj, part)
     except (ImportError, AttributeError) as exc:
         raise DataFormatError(f"{path}: unknown result class {name!r}") from exc
+    if not (isinstance(obj, type) and dataclasses.is_dataclass(obj)):
+        raise DataFormatError(f"{path}: {name!r} is not a dataclass")
     return obj
 
 
@@ -120,13 +144,15 @@ def _write_dataclass(group: h5py.Group, obj: Any) -> None:
             nones.append(name)
         elif isinstance(value, np.ndarray):
             data = value
-            if data.dtype.kind == "U":
-                data = data.astype("S")
+            if data.dtype.kind == "U":  # stored as UTF-8 bytes (h5py has no fixed UCS-4)
+                data = np.char.encode(data, "utf-8")
             group.create_dataset(name, data=data, compression="gzip" if data.size > 4096 else None)
         elif dataclasses.is_dataclass(value):
             _write_dataclass(group.create_group(name), value)
-        elif isinstance(value, (tuple, list)) and value and all(
-            dataclasses.is_dataclass(v) for v in value
+        elif (
+            isinstance(value, (tuple, list))
+            and value
+            and all(dataclasses.is_dataclass(v) for v in value)
         ):
             seq = group.create_group(name)
             seq.attrs[_SEQ_ATTR] = len(value)
@@ -168,7 +194,7 @@ def _read_dataclass(group: h5py.Group, path: Path) -> Any:
         elif name in group and isinstance(group[name], h5py.Dataset):
             data = group[name][()]
             if isinstance(data, np.ndarray) and data.dtype.kind == "S":
-                data = data.astype("U")
+                data = np.char.decode(data, "utf-8")
             values[name] = data
         elif name in group:
             sub = group[name]

@@ -1,0 +1,112 @@
+"""``forcespace run STUDY.toml``: run the whole pipeline over a study's grid.
+
+A thin layer over :func:`forcespace.study.runner.run_study`: it loads the study,
+takes the pipeline from ``forcespace.study.pipeline.PIPELINE`` (a tuple of
+:class:`~forcespace.study.runner.Stage`), runs every task that is not yet done
+under ``--root`` and prints a one-line summary. ``--dry-run`` lists the tasks
+and whether each is done; ``--point I`` runs only state point ``I`` (one SLURM
+array job per point, docs/cluster.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from forcespace.errors import ForcespaceError
+
+NAME = "run"
+HELP = "run a study (every stage at every state point), skipping finished tasks"
+
+PIPELINE_MODULE = "forcespace.study.pipeline"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``forcespace run``."""
+    parser.add_argument("study", type=Path, help="the study file (TOML)")
+    parser.add_argument(
+        "--root",
+        type=Path,
+        default=None,
+        help="folder holding results/ (default: ./<study name>)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        help="'serial' (in this process), 'local' (a local Dask cluster) or the address of a "
+        "dask.distributed scheduler, e.g. tcp://host:8786 (default: local if more than one "
+        "task is to be computed, else serial)",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="workers of the local cluster (default: cores)"
+    )
+    parser.add_argument(
+        "--point",
+        type=int,
+        default=None,
+        metavar="I",
+        help="run only the per-point stages of state point I (0-based, in grid order)",
+    )
+    parser.add_argument("--dry-run", action="store_true", help="list the tasks, compute nothing")
+    parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+
+def load_pipeline() -> tuple[Sequence[Any], Mapping[str, str] | None]:
+    """``(PIPELINE, REGISTRY or None)`` from :data:`PIPELINE_MODULE`, or a clear error."""
+    try:
+        module = importlib.import_module(PIPELINE_MODULE)
+    except ModuleNotFoundError as exc:
+        if exc.name == PIPELINE_MODULE:
+            raise ForcespaceError(
+                f"the full pipeline is not defined yet ({PIPELINE_MODULE} is missing); "
+                "run the stage subcommands instead"
+            ) from exc
+        raise ForcespaceError(f"{PIPELINE_MODULE} cannot be imported: {exc}") from exc
+    except ImportError as exc:
+        raise ForcespaceError(f"{PIPELINE_MODULE} cannot be imported: {exc}") from exc
+    pipeline = getattr(module, "PIPELINE", None)
+    if not pipeline:
+        raise ForcespaceError(f"{PIPELINE_MODULE} defines no PIPELINE (a tuple of Stage)")
+    return tuple(pipeline), getattr(module, "REGISTRY", None)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the study and the pipeline, run, print one summary line."""
+    from forcespace.io.hdf5 import is_complete
+    from forcespace.progress import tqdm_progress
+    from forcespace.study.config import load_study
+    from forcespace.study.runner import plan_study, run_study
+
+    pipeline, registry = load_pipeline()
+    study = load_study(args.study, registry=registry)
+    root = args.root if args.root is not None else Path.cwd() / study.name
+    if args.dry_run:
+        tasks = plan_study(study, pipeline, root)
+        for task in tasks:
+            state = "done" if is_complete(task.path) else "todo"
+            print(f"{state}  {task.label:<40s} {task.path}")
+        n_done = sum(is_complete(t.path) for t in tasks)
+        print(f"{study.name}: {len(tasks)} tasks, {n_done} done, {len(tasks) - n_done} to do")
+        return 0
+    progress, close = (None, None) if args.no_progress else tqdm_progress(study.name)
+    try:
+        outcome = run_study(
+            study,
+            pipeline,
+            root,
+            scheduler=args.scheduler,
+            progress=progress,
+            n_workers=args.workers,
+            point_index=args.point,
+        )
+    finally:
+        if close is not None:
+            close()
+    print(
+        f"{study.name}: {len(outcome.computed)} tasks computed, {len(outcome.skipped)} already "
+        f"done ({outcome.scheduler}); results in {outcome.root / 'results'}"
+    )
+    return 0

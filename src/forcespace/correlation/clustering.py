@@ -1,0 +1,218 @@
+"""Clustering of vertices at small force scales: the seed SI fit and its measures.
+
+The radial pair correlation near h = 0 is fitted (seed SI, "Clustering in Force
+Space"; METHODS.md section 8) by
+
+    g2(h) = 1 + C (exp(1 / (a + b h^2)) - 1),
+
+from which the SI derives
+
+* the peak height  H = g2(0) - 1 = C (e^{1/a} - 1);
+* the clustering length  xi = sqrt((1 - a L) / (b L)),  L = ln((e^{1/a} + 1) / 2),
+  which solves g2(xi) - 1 = H / 2, i.e. the **half**-width at half-maximum (the
+  SI calls it the FWHM); the full width is 2 xi, and both are reported;
+* the clustering intensity  I = int_0^xi g2(h) dh  (with xi the HWHM, as in the SI).
+
+For the SI's fit C = 5.17576, a = 0.438877, b = 43.8752 these give H = 45.352,
+xi = 0.059500 and I = 2.19693 (METHODS.md 8).
+
+The fit compares each radial bin with the *annulus average* of the model,
+(1/(r2^2 - r1^2)) int_{r1^2}^{r2^2} g2(sqrt(u)) du (Gauss-Legendre), so bins much
+wider than xi do not bias it. Parameter errors are the weighted least-squares
+covariance (errors taken as absolute); errors of H, xi and I follow from it by
+linear propagation.
+
+>>> h, xi, i = clustering_measures(5.17576, 0.438877, 43.8752)
+>>> round(h, 3), round(xi, 6), round(i, 5)
+(45.352, 0.0595, 2.19693)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy.optimize import curve_fit
+
+from forcespace.results import Result
+
+__all__ = [
+    "ClusteringFit",
+    "clustering_measures",
+    "fit_clustering",
+    "g2_model",
+    "g2_model_annulus",
+]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_GL_X64, _GL_W64 = np.polynomial.legendre.leggauss(64)
+
+
+def g2_model(h: np.ndarray | float, c: float, a: float, b: float) -> np.ndarray:
+    """The SI fit form g2(h) = 1 + C (exp(1/(a + b h^2)) - 1)."""
+    h = np.asarray(h, dtype=float)
+    return 1.0 + c * np.expm1(1.0 / (a + b * h * h))
+
+
+def g2_model_annulus(
+    r_lo: np.ndarray, r_hi: np.ndarray, c: float, a: float, b: float
+) -> np.ndarray:
+    """Area-weighted mean of :func:`g2_model` over annuli [r_lo, r_hi) (8-point Gauss)."""
+    u_lo = np.asarray(r_lo, dtype=float) ** 2
+    u_hi = np.asarray(r_hi, dtype=float) ** 2
+    half = 0.5 * (u_hi - u_lo)
+    mid = 0.5 * (u_hi + u_lo)
+    u = mid[:, None] + half[:, None] * _GL_X[None, :]
+    return 0.5 * (g2_model(np.sqrt(u), c, a, b) * _GL_W[None, :]).sum(axis=1)
+
+
+def _lambda(a: float) -> float:
+    """L = ln((e^{1/a} + 1)/2), computed without overflow."""
+    return float(np.logaddexp(1.0 / a, 0.0) - math.log(2.0))
+
+
+def clustering_measures(c: float, a: float, b: float) -> tuple[float, float, float]:
+    """``(H, xi_hwhm, I)`` of the SI fit form (see the module docstring)."""
+    peak = c * math.expm1(1.0 / a)
+    lam = _lambda(a)
+    xi = math.sqrt(max(1.0 - a * lam, 0.0) / (b * lam))
+    h = 0.5 * xi * (_GL_X64 + 1.0)
+    intensity = float(0.5 * xi * (g2_model(h, c, a, b) * _GL_W64).sum())
+    return float(peak), float(xi), intensity
+
+
+@dataclasses.dataclass(frozen=True)
+class ClusteringFit(Result):
+    """The SI clustering fit of the radial g2 with its derived measures.
+
+    Lengths are in force-space units (those of the heights); H and I are
+    dimensionless and [force scale] respectively.
+    """
+
+    c: float  # C
+    a: float
+    b: float  # [1/force scale^2]
+    c_err: float
+    a_err: float
+    b_err: float
+    covariance: np.ndarray  # (3, 3) of (C, a, b)
+    peak_height: float  # H = C (e^{1/a} - 1)
+    peak_height_err: float
+    xi_hwhm: float  # xi of the SI formula: half-width at half-maximum [force scale]
+    xi_hwhm_err: float
+    xi_fwhm: float  # 2 xi, the full width at half-maximum [force scale]
+    xi_fwhm_err: float
+    intensity: float  # I = int_0^xi g2 dh [force scale]
+    intensity_err: float
+    fit_h_max: float  # bins with r_hi <= fit_h_max were fitted [force scale]
+    chi2: float
+    dof: int
+    converged: bool
+    message: str = ""
+
+    SCHEMA_VERSION = 1
+
+    @classmethod
+    def failed(cls, fit_h_max: float, message: str) -> ClusteringFit:
+        """A fit that could not be made: every number NaN, ``converged=False``."""
+        nan = float("nan")
+        return cls(
+            *(nan,) * 6,
+            np.full((3, 3), nan),
+            *(nan,) * 8,
+            fit_h_max=fit_h_max,
+            chi2=nan,
+            dof=0,
+            converged=False,
+            message=message,
+        )
+
+
+def _initial_guesses(g_first: float) -> list[tuple[float, float, float]]:
+    peak = max(g_first - 1.0, 1e-3)
+    guesses = []
+    for a in (0.3, 0.5, 1.0, 3.0):
+        c = peak / math.expm1(1.0 / a)
+        for b in (1.0, 30.0, 300.0, 3000.0):
+            guesses.append((c, a, b))
+    return guesses
+
+
+def fit_clustering(
+    r_edges: np.ndarray, g2: np.ndarray, g2_err: np.ndarray, fit_h_max: float
+) -> ClusteringFit:
+    """Fit the SI form to the radial g2 on the bins ending at or below ``fit_h_max``.
+
+    ``r_edges`` (K + 1,), ``g2`` and ``g2_err`` (K,). Bins with zero or non-finite
+    error are skipped. Several starting points are tried and the lowest chi^2 kept;
+    if none converges the result is :meth:`ClusteringFit.failed`.
+    """
+    r_edges = np.asarray(r_edges, dtype=float)
+    g2 = np.asarray(g2, dtype=float)
+    g2_err = np.asarray(g2_err, dtype=float)
+    use = (r_edges[1:] <= fit_h_max * (1 + 1e-12)) & np.isfinite(g2) & np.isfinite(g2_err)
+    use &= g2_err > 0
+    r_lo, r_hi = r_edges[:-1][use], r_edges[1:][use]
+    y, sig = g2[use], g2_err[use]
+    if y.size < 4:
+        return ClusteringFit.failed(fit_h_max, f"only {y.size} usable bins below {fit_h_max}")
+
+    def model(_x: np.ndarray, c: float, a: float, b: float) -> np.ndarray:
+        return g2_model_annulus(r_lo, r_hi, c, a, b)
+
+    best: tuple[float, np.ndarray, np.ndarray] | None = None
+    for p0 in _initial_guesses(float(y[0])):
+        try:
+            popt, pcov = curve_fit(
+                model,
+                r_lo,
+                y,
+                p0=p0,
+                sigma=sig,
+                absolute_sigma=True,
+                bounds=([0.0, 1e-2, 1e-6], [np.inf, 1e3, np.inf]),
+                max_nfev=2000,
+            )
+        except (RuntimeError, ValueError):
+            continue
+        chi2 = float((((model(r_lo, *popt) - y) / sig) ** 2).sum())
+        if np.all(np.isfinite(pcov)) and (best is None or chi2 < best[0]):
+            best = (chi2, popt, pcov)
+    if best is None:
+        return ClusteringFit.failed(fit_h_max, "least squares did not converge")
+    chi2, popt, pcov = best
+    c, a, b = (float(v) for v in popt)
+    values = np.array(clustering_measures(c, a, b))
+    jac = np.empty((3, 3))
+    for k in range(3):
+        step = 1e-6 * max(abs(popt[k]), 1e-12)
+        up, down = popt.copy(), popt.copy()
+        up[k] += step
+        down[k] -= step
+        jac[:, k] = (np.array(clustering_measures(*up)) - np.array(clustering_measures(*down))) / (
+            2 * step
+        )
+    derived_err = np.sqrt(np.maximum(np.einsum("ik,kl,il->i", jac, pcov, jac), 0.0))
+    perr = np.sqrt(np.maximum(np.diag(pcov), 0.0))
+    return ClusteringFit(
+        c=c,
+        a=a,
+        b=b,
+        c_err=float(perr[0]),
+        a_err=float(perr[1]),
+        b_err=float(perr[2]),
+        covariance=np.asarray(pcov, dtype=float),
+        peak_height=float(values[0]),
+        peak_height_err=float(derived_err[0]),
+        xi_hwhm=float(values[1]),
+        xi_hwhm_err=float(derived_err[1]),
+        xi_fwhm=float(2 * values[1]),
+        xi_fwhm_err=float(2 * derived_err[1]),
+        intensity=float(values[2]),
+        intensity_err=float(derived_err[2]),
+        fit_h_max=float(fit_h_max),
+        chi2=chi2,
+        dof=int(y.size - 3),
+        converged=True,
+    )

@@ -1,0 +1,200 @@
+"""The mechanical route to mu*: stationarity of F along the box family (METHODS.md 6.3 B).
+
+With F(A) = N f_p* A - N ln A + eps(A) (seed Eq. 6 times N) and, at fixed scaled
+coordinates s, d eps/d mu = <dU/dmu>_{NVT, mu}, the minimum dF/dmu = 0 is
+
+    <dU/dmu>_mu = N A'(mu) [1/A(mu) - f_p*],    A' = -2 sigma^2/mu^3,
+
+with dU/dmu = sum_pairs grad V . D h, D = M' M^-1 (recorded by the Monte Carlo as
+``du_dmu``). Writing the excess "pressure" along the family as
+
+    p_ex(mu) = <dU/dmu> / (N A'(mu))   (= (1/N) d eps/dA, smooth; 0 for an ideal gas),
+
+the root mu* solves h(mu) = 1/A(mu) - f_p* - p_ex(mu) = 0. Fixed-box (NVT) runs at a
+few nodes mu_k give p_ex(mu_k) with batch-mean errors; a weighted polynomial fit
+(degree <= 2) smooths them, and the root is found by brentq inside the node range.
+Its error is the fit's standard error of p_ex at mu* over |h'(mu*)|. The same fit
+gives f_p* for a target mu (calibration, decision 13) and, by thermodynamic
+integration (METHODS.md 6.3 C), the free energy per vertex
+
+    f(mu) = f_p* A - ln A + int_{A(mu_0)}^{A(mu)} p_ex dA'   (up to a constant).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.integrate import cumulative_trapezoid
+from scipy.optimize import brentq
+
+from forcespace.freeenergy.ideal import box_area_array, box_area_derivative_array
+from forcespace.freeenergy.statistics import block_average
+from forcespace.montecarlo.box import box_area
+from forcespace.montecarlo.sample import MonteCarloParams, monte_carlo
+from forcespace.potential.model import EffectivePotential
+from forcespace.progress import ProgressCallback, report
+from forcespace.results import Provenance, Result
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclasses.dataclass(frozen=True)
+class MechanicalSamples(Result):
+    """<dU/dmu> at the nodes ``mu`` (m,) from NVT runs of ``n_v`` vertices.
+
+    ``du_dmu`` and ``du_dmu_err`` (m,) [1], ``n_samples`` (m,) recorded samples,
+    ``vertex_acceptance`` (m,).
+    """
+
+    SCHEMA_VERSION: ClassVar[int] = 1
+
+    mu: FloatArray
+    n_v: int
+    sigma: float
+    du_dmu: FloatArray
+    du_dmu_err: FloatArray
+    n_samples: NDArray[np.int64]
+    vertex_acceptance: FloatArray
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+    @property
+    def p_ex(self) -> FloatArray:
+        """p_ex = <dU/dmu>/(N A'(mu)) at the nodes."""
+        return self.du_dmu / (self.n_v * box_area_derivative_array(self.mu, self.sigma))
+
+    @property
+    def p_ex_err(self) -> FloatArray:
+        """Standard error of p_ex at the nodes."""
+        return self.du_dmu_err / np.abs(self.n_v * box_area_derivative_array(self.mu, self.sigma))
+
+
+def sample_mechanical(
+    potential: EffectivePotential,
+    mu_nodes: tuple[float, ...],
+    template: MonteCarloParams,
+    n_blocks: int = 20,
+    progress: ProgressCallback | None = None,
+) -> MechanicalSamples:
+    """NVT runs (``template`` with ensemble="nvt", mu_init = node, its own seed) per node.
+
+    Each node's seed is drawn from ``SeedSequence(template.seed)``; the chain of
+    node k starts from node k-1's final scaled coordinates (the box change is
+    affine), so the tuning sweeps also serve as equilibration.
+    """
+    seeds = np.random.SeedSequence(template.seed).generate_state(len(mu_nodes))
+    mean, err, count, acc = [], [], [], []
+    s0 = None
+    for k, mu in enumerate(mu_nodes):
+        params = template.replace(
+            ensemble="nvt", mu_init=float(mu), seed=int(seeds[k]), n_saved_frames=0
+        )
+        run = monte_carlo(potential, params, initial_s=s0)
+        s0 = run.final_s
+        nb = max(2, min(n_blocks, run.du_dmu.size // 2))
+        m, e = block_average(run.du_dmu, nb) if run.du_dmu.size >= 4 else (run.du_dmu.mean(), 0.0)
+        mean.append(m)
+        err.append(e)
+        count.append(run.du_dmu.size)
+        acc.append(run.vertex_acceptance)
+        report(progress, k + 1, len(mu_nodes), f"mechanical mu={mu:.3f} dU/dmu={m:.4g}")
+    return MechanicalSamples(
+        mu=np.asarray(mu_nodes, dtype=float),
+        n_v=template.n_vertices,
+        sigma=template.sigma,
+        du_dmu=np.asarray(mean),
+        du_dmu_err=np.asarray(err),
+        n_samples=np.asarray(count, dtype=np.int64),
+        vertex_acceptance=np.asarray(acc),
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class PexFit:
+    """Weighted polynomial p_ex(mu) = sum_k c_k (mu - mu_0)^k with covariance."""
+
+    coef: FloatArray  # highest power first (numpy.polyval order)
+    cov: FloatArray
+    mu_0: float
+    mu_lo: float
+    mu_hi: float
+
+    def __call__(self, mu: float | FloatArray) -> FloatArray:
+        return np.polyval(self.coef, np.asarray(mu, dtype=float) - self.mu_0)
+
+    def std(self, mu: float) -> float:
+        """Standard error of the fitted p_ex at ``mu``."""
+        x = (mu - self.mu_0) ** np.arange(self.coef.size - 1, -1, -1)
+        return math.sqrt(max(float(x @ self.cov @ x), 0.0))
+
+
+def fit_p_ex(samples: MechanicalSamples, degree: int = 2) -> PexFit:
+    """Weighted least-squares polynomial of degree min(degree, m - 1) through p_ex(mu_k).
+
+    Zero errors (an ideal gas: p_ex = 0 exactly) get a tiny floor; the covariance is
+    the weighted-fit one, inflated by chi^2/dof when that exceeds 1.
+    """
+    mu, y, e = samples.mu, samples.p_ex, samples.p_ex_err
+    deg = int(min(degree, mu.size - 1))
+    e = np.maximum(e, 1e-12 * max(float(np.max(np.abs(y))), 1e-12))
+    mu_0 = float(mu.mean())
+    x = mu - mu_0
+    vand = np.vander(x, deg + 1)
+    w = 1.0 / e
+    coef, *_ = np.linalg.lstsq(vand * w[:, None], y * w, rcond=None)
+    cov = np.linalg.pinv((vand * w[:, None]).T @ (vand * w[:, None]))
+    dof = mu.size - (deg + 1)
+    if dof > 0:
+        chi2 = float(np.sum(((vand @ coef - y) * w) ** 2)) / dof
+        cov = cov * max(chi2, 1.0)
+    return PexFit(coef, cov, mu_0, float(mu.min()), float(mu.max()))
+
+
+def mechanical_mu_star(
+    fit: PexFit, f_p_star: float, sigma: float, extrapolate: float = 0.0
+) -> tuple[float, float]:
+    """Root of h(mu) = 1/A - f_p* - p_ex(mu) in the node range (widened by ``extrapolate``).
+
+    Returns (mu*, error); (NaN, NaN) if h has no sign change there.
+    """
+    lo = max(fit.mu_lo - extrapolate, 1e-3)
+    hi = min(fit.mu_hi + extrapolate, 0.999)
+
+    def h(m: float) -> float:
+        return 1.0 / box_area(m, sigma) - f_p_star - float(fit(m))
+
+    grid = np.linspace(lo, hi, 201)
+    vals = np.array([h(m) for m in grid])
+    change = np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)
+    if change.size == 0:
+        return math.nan, math.nan
+    k = int(change[0])
+    root = grid[k] if vals[k] == 0 else float(brentq(h, grid[k], grid[k + 1], xtol=1e-12))
+    d = 1e-6
+    slope = (h(root + d) - h(root - d)) / (2 * d)
+    return float(root), fit.std(root) / abs(slope) if slope != 0 else math.inf
+
+
+def mechanical_f_p_star(fit: PexFit, mu_target: float, sigma: float) -> tuple[float, float]:
+    """f_p* = 1/A(mu_t) - p_ex(mu_t) making mu_t the minimum, with its error."""
+    return 1.0 / box_area(mu_target, sigma) - float(fit(mu_target)), fit.std(mu_target)
+
+
+def mechanical_free_energy(
+    fit: PexFit, mu: FloatArray, f_p_star: float, sigma: float
+) -> FloatArray:
+    """f(mu) per vertex by TI of p_ex over A (NaN outside the node range); min set to 0."""
+    mu = np.asarray(mu, dtype=float)
+    inside = (mu >= fit.mu_lo - 1e-12) & (mu <= fit.mu_hi + 1e-12)
+    out = np.full(mu.shape, np.nan)
+    if inside.sum() < 2:
+        return out
+    fine = np.linspace(fit.mu_lo, fit.mu_hi, 2001)
+    area = box_area_array(fine, sigma)
+    eps = cumulative_trapezoid(fit(fine), area, initial=0.0)
+    f_fine = f_p_star * area - np.log(area) + eps
+    out[inside] = np.interp(mu[inside], fine, f_fine)
+    return out - np.nanmin(out)

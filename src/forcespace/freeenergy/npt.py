@@ -1,0 +1,148 @@
+"""Direct NPT sampling of the box shape, reweighted in f_p* (METHODS.md 6.3 A).
+
+The seed's ensemble (its Eq. 6) samples A with density P(A) ~ exp(-F(A)),
+F(A) = N f_p* A - N ln A + eps(A) (the Monte Carlo's box moves carry the Jacobians
+that make the measure flat in A; METHODS.md 5.3). The mean-field mu* = argmin F is
+therefore the mode of P(A), mapped through mu = (1 + A/sigma^2)^(-1/2). It is
+estimated from the cumulants of the recorded areas,
+
+    A* = <A> - kappa_3/(2 kappa_2)      (exact for the ideal-gas Gamma law),
+
+with a batch-means error (the estimate on each of B consecutive blocks). Another
+f' is reached without re-running by the weights
+
+    w_n = exp(-N (f' - f_p*) A_n),
+
+whose effective sample size measures the histogram overlap; calibration solves
+mu*(f') = mu_target by brentq over the f' range with n_eff >= ``min_n_eff``.
+The free energy per vertex on a histogram of A is -ln P(A)/N (up to a constant).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from forcespace.errors import ConvergenceError, ParameterError
+from forcespace.freeenergy.ideal import box_area_array
+from forcespace.freeenergy.statistics import cumulant_mode, kish_weights_ess
+from forcespace.montecarlo.box import mu_of_area
+from forcespace.montecarlo.sample import MonteCarloParams, monte_carlo
+from forcespace.potential.model import EffectivePotential
+from forcespace.progress import ProgressCallback
+from forcespace.results import Provenance, Result
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclasses.dataclass(frozen=True)
+class NptSamples(Result):
+    """Recorded areas A_n (n,) [force units^2] of an NPT run at ``f_p_star``."""
+
+    SCHEMA_VERSION: ClassVar[int] = 1
+
+    area: FloatArray
+    n_v: int
+    sigma: float
+    f_p_star: float
+    box_acceptance: float
+    vertex_acceptance: float
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+
+def sample_npt(
+    potential: EffectivePotential,
+    template: MonteCarloParams,
+    discard: float = 0.1,
+    progress: ProgressCallback | None = None,
+) -> NptSamples:
+    """One NPT run (``template`` with ensemble="npt"); the first ``discard`` fraction is dropped."""
+    run = monte_carlo(potential, template.replace(ensemble="npt", n_saved_frames=0), progress)
+    start = int(discard * run.area.size)
+    return NptSamples(
+        area=np.asarray(run.area[start:], dtype=float),
+        n_v=template.n_vertices,
+        sigma=template.sigma,
+        f_p_star=template.f_p_star,
+        box_acceptance=float(run.box_acceptance),
+        vertex_acceptance=float(run.vertex_acceptance),
+    )
+
+
+def _log_weights(samples: NptSamples, f_p_star: float) -> FloatArray:
+    return -samples.n_v * (f_p_star - samples.f_p_star) * samples.area
+
+
+def npt_mu_star(
+    samples: NptSamples, f_p_star: float | None = None, n_blocks: int = 10
+) -> tuple[float, float, float]:
+    """(mu*, error, n_eff) at ``f_p_star`` (default: the sampled one) by reweighting."""
+    f = samples.f_p_star if f_p_star is None else f_p_star
+    a = samples.area
+    if a.size < 3 * n_blocks:
+        raise ParameterError(f"NPT run has {a.size} samples; need at least {3 * n_blocks}")
+    lw = _log_weights(samples, f)
+    w = np.exp(lw - lw.max())
+    a_star = cumulant_mode(a, w)
+    m = a.size // n_blocks
+    blocks = []
+    for b in range(n_blocks):
+        sl = slice(b * m, (b + 1) * m)
+        if w[sl].sum() > 0:
+            blocks.append(mu_of_area(max(cumulant_mode(a[sl], w[sl]), 1e-12), samples.sigma))
+    err = float(np.std(blocks, ddof=1) / math.sqrt(len(blocks))) if len(blocks) > 1 else math.inf
+    return mu_of_area(max(a_star, 1e-12), samples.sigma), err, kish_weights_ess(lw)
+
+
+def npt_f_p_star(
+    samples: NptSamples, mu_target: float, min_n_eff: float = 50.0
+) -> tuple[float, float]:
+    """f' with mu*(f') = mu_target by reweighting; returns (f', n_eff at f').
+
+    Raises ConvergenceError when the target lies outside the reweightable range.
+    """
+    a = samples.area
+    # f' shifts of +-k/(N sd(A)) move <A> by about k sd(A): scan out to the overlap limit
+    scale = 1.0 / (samples.n_v * max(float(a.std()), 1e-12))
+    shifts = np.linspace(-6.0, 6.0, 121) * scale
+    ok = [
+        s
+        for s in shifts
+        if kish_weights_ess(_log_weights(samples, samples.f_p_star + s)) >= min_n_eff
+    ]
+    if not ok:
+        raise ConvergenceError("NPT calibration: no f_p* with enough overlap")
+    lo, hi = samples.f_p_star + min(ok), samples.f_p_star + max(ok)
+
+    def g(f: float) -> float:
+        return npt_mu_star(samples, f, n_blocks=3)[0] - mu_target
+
+    if g(lo) * g(hi) > 0:
+        raise ConvergenceError(
+            f"NPT calibration: mu_target={mu_target} outside the reweightable range "
+            f"[{g(hi) + mu_target:.4f}, {g(lo) + mu_target:.4f}]; rerun at another f_p*"
+        )
+    f = float(brentq(g, lo, hi, xtol=1e-12 * samples.f_p_star))
+    return f, kish_weights_ess(_log_weights(samples, f))
+
+
+def npt_free_energy(
+    samples: NptSamples, mu: FloatArray, f_p_star: float | None = None, n_bins: int = 40
+) -> FloatArray:
+    """f(mu) = -ln P(A(mu))/N from a (reweighted) histogram of A; NaN where empty; min 0."""
+    f = samples.f_p_star if f_p_star is None else f_p_star
+    lw = _log_weights(samples, f)
+    w = np.exp(lw - lw.max())
+    hist, edges = np.histogram(samples.area, bins=n_bins, weights=w, density=True)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    with np.errstate(divide="ignore"):
+        fa = -np.log(hist) / samples.n_v
+    area = box_area_array(mu, samples.sigma)
+    good = np.isfinite(fa)
+    out = np.interp(area, centres[good], fa[good], left=np.nan, right=np.nan)
+    return out - np.nanmin(out) if np.any(np.isfinite(out)) else out

@@ -1,0 +1,222 @@
+"""Cell lists in fractional coordinates of the reduced tiling box (METHODS.md 5.3, 5.4).
+
+The box M (columns Gamma_x, Gamma_y) is first Lagrange-Gauss reduced, R = M U with U
+unimodular, and every vertex is stored by its reduced fractional coordinates
+t = U^-1 s (mod 1), h = R t. The unit square of t is cut into n_a x n_b cells. A
+separation |dh| < r_c implies |dt_a| < r_c / d_a, with d_a = A/|R_b| the spacing of the
+lattice planes t_a = const, so the pairs within r_c are found among the cells at
+offsets |da| <= k_a = ceil(r_c n_a / d_a), |db| <= k_b.
+
+Each offset (da, db) of the home cell (c_a, c_b) maps to exactly one (cell, image)
+pair: cell ((c_a + da) mod n_a, (c_b + db) mod n_b), image shift
+(floor((c_a + da)/n_a), floor((c_b + db)/n_b)). Summing over all offsets therefore
+counts every periodic image of every partner exactly once, also when r_c exceeds
+half the shortest lattice vector (several images of one partner, and images of the
+vertex itself, lie within r_c): the multi-image sum of METHODS.md 0.8 is exact.
+
+Cells store their members' ids and coordinates contiguously (``cell_id``,
+``cell_t``), with a fixed capacity that grows on overflow.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numba import njit
+
+from forcespace.geometry.box import lagrange_gauss_reduce
+from forcespace.potential.table import pair_energy, pair_energy_gradient
+
+
+@dataclasses.dataclass
+class CellGrid:
+    """Mutable cell-list state of one configuration in one box (internal to the MC).
+
+    ``t`` (N, 2) reduced fractional coordinates in [0, 1); ``reduced`` R (2, 2) and
+    ``reduced_inv``; ``unimodular`` U with R = M U; ``n_a, n_b`` cells; ``k_a, k_b``
+    offsets searched; ``cell_id`` (n_cells, cap) int64, ``cell_t`` (n_cells, cap, 2),
+    ``cell_count`` (n_cells,), ``cell_of``, ``slot_of`` (N,).
+    """
+
+    matrix: np.ndarray
+    reduced: np.ndarray
+    reduced_inv: np.ndarray
+    unimodular: np.ndarray
+    t: np.ndarray
+    n_a: int
+    n_b: int
+    k_a: int
+    k_b: int
+    cutoff: float
+    cell_id: np.ndarray
+    cell_t: np.ndarray
+    cell_count: np.ndarray
+    cell_of: np.ndarray
+    slot_of: np.ndarray
+
+    @property
+    def s(self) -> np.ndarray:
+        """Fractional coordinates in the box M: s = U t (mod 1), (N, 2)."""
+        s = self.t @ self.unimodular.T.astype(np.float64)
+        return s - np.floor(s)
+
+    @property
+    def heights(self) -> np.ndarray:
+        """Cartesian positions h = M s inside the box M's unit cell, (N, 2)."""
+        return self.s @ self.matrix.T
+
+    def geometry(self) -> tuple:
+        """The tuple (R, n_a, n_b, k_a, k_b) passed to the njit kernels."""
+        return (self.reduced, self.n_a, self.n_b, self.k_a, self.k_b)
+
+    def store(self) -> tuple:
+        """The tuple (cell_id, cell_t, cell_count, cell_of, slot_of) of the kernels."""
+        return (self.cell_id, self.cell_t, self.cell_count, self.cell_of, self.slot_of)
+
+
+@njit(cache=True)
+def _fill(t, n_a, n_b, cell_id, cell_t, cell_count, cell_of, slot_of):  # pragma: no cover
+    cap = cell_id.shape[1]
+    cell_count[:] = 0
+    for i in range(t.shape[0]):
+        ca = min(int(t[i, 0] * n_a), n_a - 1)
+        cb = min(int(t[i, 1] * n_b), n_b - 1)
+        c = ca * n_b + cb
+        k = cell_count[c]
+        if k >= cap:
+            return False
+        cell_id[c, k] = i
+        cell_t[c, k, 0] = t[i, 0]
+        cell_t[c, k, 1] = t[i, 1]
+        cell_of[i] = c
+        slot_of[i] = k
+        cell_count[c] = k + 1
+    return True
+
+
+def _cell_counts(cutoff: float, plane: float, n_vertices: int, per_cutoff: int) -> tuple[int, int]:
+    if cutoff <= 0:
+        return 1, 0
+    n = max(1, int(math.floor(plane * per_cutoff / cutoff)))
+    n = min(n, max(1, 2 * int(math.sqrt(n_vertices)) + 1))
+    return n, int(math.ceil(cutoff * n / plane))
+
+
+def build_grid(
+    s: np.ndarray,
+    matrix: np.ndarray,
+    cutoff: float,
+    per_cutoff: int = 3,
+    capacity: int = 0,
+) -> CellGrid:
+    """Cell lists for fractional coordinates ``s`` (N, 2) in the box ``matrix`` (columns).
+
+    ``per_cutoff`` cells span one cut-off length ``cutoff``; ``capacity`` 0 chooses
+    twice the fullest cell plus 8.
+    """
+    matrix = np.asarray(matrix, dtype=np.float64)
+    reduced, uni = lagrange_gauss_reduce(matrix)
+    uni_inv = np.rint(np.linalg.inv(uni)).astype(np.float64)
+    t = np.asarray(s, dtype=np.float64) @ uni_inv.T
+    t -= np.floor(t)
+    t[t >= 1.0] = 0.0
+    area = float(np.linalg.det(reduced))
+    d_a = area / float(np.hypot(*reduced[:, 1]))
+    d_b = area / float(np.hypot(*reduced[:, 0]))
+    n = t.shape[0]
+    n_a, k_a = _cell_counts(cutoff, d_a, n, per_cutoff)
+    n_b, k_b = _cell_counts(cutoff, d_b, n, per_cutoff)
+    ca = np.minimum((t[:, 0] * n_a).astype(np.int64), n_a - 1)
+    cb = np.minimum((t[:, 1] * n_b).astype(np.int64), n_b - 1)
+    fullest = int(np.bincount(ca * n_b + cb, minlength=n_a * n_b).max()) if n else 0
+    cap = max(capacity, 2 * fullest + 8)
+    cell_id = np.empty((n_a * n_b, cap), dtype=np.int64)
+    cell_t = np.empty((n_a * n_b, cap, 2), dtype=np.float64)
+    cell_count = np.zeros(n_a * n_b, dtype=np.int64)
+    cell_of = np.empty(n, dtype=np.int64)
+    slot_of = np.empty(n, dtype=np.int64)
+    _fill(t, n_a, n_b, cell_id, cell_t, cell_count, cell_of, slot_of)
+    return CellGrid(
+        matrix=matrix, reduced=reduced, reduced_inv=np.linalg.inv(reduced), unimodular=uni,
+        t=t, n_a=n_a, n_b=n_b, k_a=k_a, k_b=k_b, cutoff=float(cutoff), cell_id=cell_id,
+        cell_t=cell_t, cell_count=cell_count, cell_of=cell_of, slot_of=slot_of,
+    )  # fmt: skip
+
+
+def regrow(grid: CellGrid) -> CellGrid:
+    """The same configuration with twice the cell capacity (after an overflow)."""
+    return build_grid(grid.s, grid.matrix, grid.cutoff, capacity=2 * grid.cell_id.shape[1])
+
+
+@njit(cache=True)
+def local_energy(i, t0, t1, geometry, store, kargs):  # pragma: no cover
+    """Sum of V(h_j + image - h) over every partner j != i and every image, for a
+    vertex at reduced fractional position (t0, t1); vertex i itself is skipped."""
+    reduced, n_a, n_b, k_a, k_b = geometry
+    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
+    ca = min(int(t0 * n_a), n_a - 1)
+    cb = min(int(t1 * n_b), n_b - 1)
+    e = 0.0
+    for da in range(-k_a, k_a + 1):
+        a = ca + da
+        sa = a // n_a
+        a -= sa * n_a
+        b0 = sa - t0
+        for db in range(-k_b, k_b + 1):
+            b = cb + db
+            sb = b // n_b
+            b -= sb * n_b
+            b1 = sb - t1
+            c = a * n_b + b
+            for k in range(cell_count[c]):
+                if cell_id[c, k] == i:
+                    continue
+                u0 = cell_t[c, k, 0] + b0
+                u1 = cell_t[c, k, 1] + b1
+                e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
+    return e
+
+
+@njit(cache=True)
+def pair_sums(geometry, store, t, kargs, dmap):  # pragma: no cover
+    """(sum V, sum grad V . D h) over ordered pairs (i, j-image), self-images included.
+
+    Half of each is the sum over unordered pairs (i < j, every image) plus the
+    self-image energy (1/2) sum_i sum_{n != 0} V(R n).
+    """
+    reduced, n_a, n_b, k_a, k_b = geometry
+    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
+    d00, d01, d10, d11 = dmap[0, 0], dmap[0, 1], dmap[1, 0], dmap[1, 1]
+    want_grad = d00 != 0.0 or d01 != 0.0 or d10 != 0.0 or d11 != 0.0
+    e = 0.0
+    w = 0.0
+    for i in range(t.shape[0]):
+        t0 = t[i, 0]
+        t1 = t[i, 1]
+        ca = min(int(t0 * n_a), n_a - 1)
+        cb = min(int(t1 * n_b), n_b - 1)
+        for da in range(-k_a, k_a + 1):
+            a = ca + da
+            sa = a // n_a
+            a -= sa * n_a
+            for db in range(-k_b, k_b + 1):
+                b = cb + db
+                sb = b // n_b
+                b -= sb * n_b
+                c = a * n_b + b
+                for k in range(cell_count[c]):
+                    if cell_id[c, k] == i and sa == 0 and sb == 0:
+                        continue
+                    u0 = cell_t[c, k, 0] + sa - t0
+                    u1 = cell_t[c, k, 1] + sb - t1
+                    dx = r00 * u0 + r01 * u1
+                    dy = r10 * u0 + r11 * u1
+                    e += pair_energy(dx, dy, *kargs)
+                    if want_grad:
+                        gx, gy = pair_energy_gradient(dx, dy, *kargs)
+                        w += gx * (d00 * dx + d01 * dy) + gy * (d10 * dx + d11 * dy)
+    return e, w

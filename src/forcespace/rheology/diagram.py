@@ -1,0 +1,375 @@
+"""Stage 7: from a grid of mu*(phi, sigma) to viscosities, flow curves and the DST flow diagram.
+
+Inputs (all stresses in sigma0, viscosities relative, eta0 = 1):
+
+* ``phi`` (n_phi,) packing fractions, strictly increasing;
+* ``sigma`` (n_sigma,) imposed shear stresses, strictly increasing;
+* ``mu_star`` (n_phi, n_sigma) the theory's friction coefficient (stage 6), NaN where
+  missing, and optionally ``mu_star_err`` of the same shape;
+* optionally, the simulated rheology per state point (stage 1), each (n_phi, n_sigma):
+  ``eta_sim`` (relative viscosity eta_r) with ``eta_sim_err``, ``mu_sim`` (sigma_xy/P)
+  with ``mu_sim_err``, and ``frictional_fraction`` (fraction of frictional contacts)
+  with ``frictional_fraction_err``.
+
+What is computed (METHODS.md 00 decision 13, sections 3 and 4; seed Eqs. 7-8, Fig. 4,
+SI "Results for Viscosity"):
+
+* mu_c = mu*(0.80, 100) unless given; states with mu* <= mu_c are jammed;
+* eta(phi, sigma) = K mu* (mu* - mu_c)^-2 (or Boyer's law, exactly inverted), with K
+  fitted to the simulated viscosities when they are given (else 1);
+* on a fine grid in ln sigma (per phi, a PCHIP or smoothing spline of mu*(ln sigma)):
+  mu, eta, the flow curve gamma_dot = sigma/eta, the slope S = d ln eta/d ln sigma,
+  both sides of the seed's Eq. 8, the DST roots (S = 1, refined by brentq) and the
+  DST region S > 1; phi_DST, the smallest phi where max_sigma S reaches 1;
+* from the simulations directly: the same slope of a smooth ln eta_r(ln sigma), its
+  DST roots (d gamma_dot/d sigma = 0) and phi_DST;
+* the Wyart-Cates model fitted to the simulated viscosities (sigma*, beta from the
+  frictional fraction when given), with its closed-form DST line, phi_DST and
+  shear-jamming line.
+
+>>> phi = np.array([0.76, 0.78, 0.80])
+>>> sigma = np.array([1.0, 10.0, 100.0])
+>>> mu = np.array([[0.40, 0.38, 0.36], [0.37, 0.33, 0.31], [0.35, 0.30, 0.28]])
+>>> fd = flow_diagram(phi, sigma, mu)
+>>> fd.mu_c
+0.28
+>>> bool(fd.jammed[2, 2]), bool(fd.jammed[0, 0])
+(True, False)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import ClassVar, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from forcespace.errors import ParameterError
+from forcespace.params import Params, require_choice, require_positive, require_range
+from forcespace.progress import ProgressCallback, report
+from forcespace.results import Provenance, Result
+from forcespace.rheology.constitutive import fit_power_prefactor, make_law
+from forcespace.rheology.dst import (
+    INTERPOLANTS,
+    SmoothCurve,
+    crossings,
+    dst_roots_from_slope,
+    flow_curve,
+    log_grid,
+    pad_roots,
+)
+from forcespace.rheology.wyart_cates import WyartCates, fit_wyart_cates
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclasses.dataclass(frozen=True)
+class RheologyParams(Params):
+    """Parameters of stage 7 (defaults: METHODS.md 00 decision 13 and the seed)."""
+
+    STAGE: ClassVar[str] = "rheology"
+
+    law: Literal["power", "boyer"] = "power"  # constitutive law eta(mu)
+    mu_c: float | None = None  # jamming friction coefficient; None: mu*(mu_c_phi, mu_c_sigma)
+    mu_c_phi: float = 0.80  # phi of the state that defines mu_c [1]
+    mu_c_sigma: float = 100.0  # sigma of the state that defines mu_c [sigma0]
+    eta_prefactor: float | None = None  # K [eta0]; None: fitted to eta_sim, else 1
+    mu_c_simulation: float | None = None  # mu_c for eta_sim vs mu_sim; None: min(mu_sim)
+    interpolant: Literal["pchip", "spline"] = "pchip"  # smooth curve in ln sigma
+    n_fine: int = 401  # points of the fine ln sigma grid
+    max_roots: int = 4  # DST roots kept per phi
+    fit_wyart_cates: bool = True  # fit the Wyart-Cates model when eta_sim is given
+    n_phi_line: int = 121  # phi points of the Wyart-Cates DST and shear-jamming lines
+
+    def validate(self) -> None:
+        require_choice("law", self.law, ("power", "boyer"))
+        require_choice("interpolant", self.interpolant, INTERPOLANTS)
+        if self.mu_c is not None:
+            require_range("mu_c", self.mu_c, 0.0, 1.0, lo_open=True, hi_open=True)
+        if self.mu_c_simulation is not None:
+            require_range("mu_c_simulation", self.mu_c_simulation, 0.0, 1.0, lo_open=True)
+        require_range("mu_c_phi", self.mu_c_phi, 0.0, 0.9, lo_open=True, hi_open=True)
+        require_positive("mu_c_sigma", self.mu_c_sigma)
+        if self.eta_prefactor is not None:
+            require_positive("eta_prefactor", self.eta_prefactor)
+        require_range("n_fine", self.n_fine, 16, None)
+        require_range("max_roots", self.max_roots, 1, None)
+        require_range("n_phi_line", self.n_phi_line, 2, None)
+
+
+@dataclasses.dataclass(frozen=True)
+class FlowDiagram(Result):
+    """Viscosity, flow curves and DST diagram (theory, simulation, Wyart-Cates).
+
+    Shapes: grid arrays (n_phi, n_sigma); ``*_fine`` arrays (n_phi, n_fine) on
+    ``sigma_fine``; roots (n_phi, max_roots) NaN-padded [sigma0]. Viscosities are
+    relative [eta0], rates in gamma_dot0, stresses in sigma0.
+    """
+
+    SCHEMA_VERSION: ClassVar[int] = 1
+
+    params: RheologyParams
+    phi: FloatArray
+    sigma: FloatArray
+    mu_star: FloatArray
+    mu_star_err: FloatArray
+    mu_c: float
+    eta_prefactor: float
+    eta: FloatArray  # theory viscosity at the grid points
+    jammed: NDArray[np.bool_]  # mu* <= mu_c at the grid points
+    sigma_fine: FloatArray
+    mu_fine: FloatArray
+    eta_fine: FloatArray
+    gamma_dot_fine: FloatArray  # theory flow curves
+    slope_fine: FloatArray  # S = d ln eta/d ln sigma
+    dst_lhs_fine: FloatArray  # (1/mu)|d mu/d ln sigma| (seed Eq. 8)
+    dst_rhs_fine: FloatArray  # (mu - mu_c)/(mu + mu_c)
+    dst_region_fine: NDArray[np.bool_]  # S > 1
+    dst_roots: FloatArray
+    max_slope: FloatArray  # (n_phi,) max over sigma of S
+    phi_dst: float  # smallest phi with DST (NaN if none)
+    # --- simulation (None when not given) ---------------------------------------
+    eta_sim: FloatArray | None = None
+    eta_sim_err: FloatArray | None = None
+    mu_sim: FloatArray | None = None
+    mu_sim_err: FloatArray | None = None
+    frictional_fraction: FloatArray | None = None
+    gamma_dot_sim: FloatArray | None = None
+    slope_sim_fine: FloatArray | None = None
+    dst_roots_sim: FloatArray | None = None
+    phi_dst_sim: float | None = None
+    mu_c_simulation: float | None = None  # mu_c of the eta_sim vs mu_sim relation
+    sim_law_prefactor: float | None = None  # K of eta_sim = K mu_sim (mu_sim - mu_c_sim)^-2
+    # --- Wyart-Cates fit ---------------------------------------------------------
+    wyart_cates: WyartCates | None = None
+    wyart_cates_errors: dict[str, float] | None = None
+    wyart_cates_chi2: float | None = None
+    eta_wc_fine: FloatArray | None = None
+    dst_roots_wc: FloatArray | None = None
+    phi_line: FloatArray | None = None  # (n_phi_line,)
+    dst_line_wc: FloatArray | None = None  # (n_phi_line, max_roots)
+    sigma_sj_wc: FloatArray | None = None  # (n_phi_line,)
+    phi_dst_wc: float | None = None
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+
+def _grid(name: str, value: ArrayLike | None, shape: tuple[int, int]) -> FloatArray | None:
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != shape:
+        raise ParameterError(f"{name} has shape {arr.shape}, expected {shape}")
+    return arr
+
+
+def _axis(name: str, value: ArrayLike, lo: float, hi: float) -> FloatArray:
+    arr = np.asarray(value, dtype=float).ravel()
+    if arr.size < 2 or np.any(np.diff(arr) <= 0):
+        raise ParameterError(f"{name} must hold at least two strictly increasing values")
+    for v in arr:
+        require_range(name, float(v), lo, hi, lo_open=True, hi_open=True)
+    return arr
+
+
+def select_mu_c(
+    phi: FloatArray, sigma: FloatArray, mu_star: FloatArray, params: RheologyParams
+) -> float:
+    """mu_c = params.mu_c, or mu*(mu_c_phi, mu_c_sigma) read from the grid (decision 13)."""
+    if params.mu_c is not None:
+        return params.mu_c
+    i = np.flatnonzero(np.isclose(phi, params.mu_c_phi, rtol=0, atol=1e-9))
+    j = np.flatnonzero(np.isclose(sigma, params.mu_c_sigma, rtol=1e-9))
+    if i.size == 0 or j.size == 0 or not np.isfinite(mu_star[i[0], j[0]]):
+        raise ParameterError(
+            f"mu_c: the grid has no mu* at (phi={params.mu_c_phi}, sigma={params.mu_c_sigma}); "
+            "give mu_c explicitly"
+        )
+    return float(mu_star[i[0], j[0]])
+
+
+def _phi_threshold(phi: FloatArray, max_slope: FloatArray) -> float:
+    """Smallest phi where max_slope reaches 1 (linear interpolation between grid phis)."""
+    g = np.where(np.isfinite(max_slope), max_slope, np.inf) - 1.0
+    if g[0] >= 0:
+        return float(phi[0])
+    roots = crossings(phi, g)
+    return float(roots[0]) if roots.size else math.nan
+
+
+def flow_diagram(
+    phi: ArrayLike,
+    sigma: ArrayLike,
+    mu_star: ArrayLike,
+    mu_star_err: ArrayLike | None = None,
+    params: RheologyParams | None = None,
+    *,
+    eta_sim: ArrayLike | None = None,
+    eta_sim_err: ArrayLike | None = None,
+    mu_sim: ArrayLike | None = None,
+    mu_sim_err: ArrayLike | None = None,
+    frictional_fraction: ArrayLike | None = None,
+    frictional_fraction_err: ArrayLike | None = None,
+    progress: ProgressCallback | None = None,
+) -> FlowDiagram:
+    """Viscosity and DST flow diagram from mu*(phi, sigma) (see the module docstring)."""
+    params = params or RheologyParams()
+    phi_a = _axis("phi", phi, 0.0, 0.9)
+    sig_a = _axis("sigma", sigma, 0.0, math.inf)
+    shape = (phi_a.size, sig_a.size)
+    mu = _grid("mu_star", mu_star, shape)
+    assert mu is not None
+    mu_err = _grid("mu_star_err", mu_star_err, shape)
+    mu_err = np.zeros(shape) if mu_err is None else mu_err
+    eta_s = _grid("eta_sim", eta_sim, shape)
+    eta_se = _grid("eta_sim_err", eta_sim_err, shape)
+    mu_s = _grid("mu_sim", mu_sim, shape)
+    mu_se = _grid("mu_sim_err", mu_sim_err, shape)
+    fr = _grid("frictional_fraction", frictional_fraction, shape)
+    fr_e = _grid("frictional_fraction_err", frictional_fraction_err, shape)
+
+    mu_c = select_mu_c(phi_a, sig_a, mu, params)
+    unit_law = make_law(params.law, mu_c, 1.0)
+    if params.eta_prefactor is not None or params.law == "boyer":
+        k = params.eta_prefactor or 1.0
+    elif eta_s is not None:
+        k, _ = fit_power_prefactor(eta_s, mu, mu_c)
+    else:
+        k = 1.0
+    law = make_law(params.law, mu_c, k)
+    scale = k if params.law == "boyer" else 1.0
+
+    sigma_fine = log_grid(sig_a, params.n_fine)
+    x_fine = np.log(sigma_fine)
+    n_phi, n_fine = phi_a.size, params.n_fine
+    mu_fine = np.full((n_phi, n_fine), np.nan)
+    dmu_fine = np.full((n_phi, n_fine), np.nan)
+    roots: list[FloatArray] = []
+    for a in range(n_phi):
+        ok = np.isfinite(mu[a])
+        if ok.sum() < 2:
+            roots.append(np.empty(0))
+            continue
+        curve = SmoothCurve.fit(np.log(sig_a[ok]), mu[a, ok], mu_err[a, ok], params.interpolant)
+        mu_fine[a] = curve(x_fine)
+        dmu_fine[a] = curve.derivative(x_fine)
+        slope_a = unit_law.dlneta_dmu(mu_fine[a]) * dmu_fine[a]
+
+        def slope_at(t: float, c: SmoothCurve = curve) -> float:
+            return float(unit_law.dlneta_dmu(c(t)) * c.derivative(t))
+
+        roots.append(dst_roots_from_slope(x_fine, slope_a, slope_at))
+        report(progress, a + 1, n_phi + 2, f"theory phi={phi_a[a]:.3f}")
+    slope_fine = unit_law.dlneta_dmu(mu_fine) * dmu_fine
+    with np.errstate(invalid="ignore"):
+        dst_region = np.nan_to_num(slope_fine, nan=-np.inf) > 1.0
+        max_slope = np.array(
+            [np.nanmax(r) if np.any(np.isfinite(r)) else np.nan for r in slope_fine]
+        )
+    eta_fine = law.eta(mu_fine) * scale
+    eta_grid = law.eta(mu) * scale
+
+    out: dict[str, object] = {}
+    if eta_s is not None:
+        out.update(_simulation_part(phi_a, sig_a, x_fine, eta_s, eta_se, mu_s, params))
+        if params.fit_wyart_cates:
+            out.update(_wyart_cates_part(phi_a, sig_a, sigma_fine, eta_s, eta_se, fr, fr_e, params))
+    report(progress, n_phi + 2, n_phi + 2, "done")
+    return FlowDiagram(
+        params=params,
+        phi=phi_a,
+        sigma=sig_a,
+        mu_star=mu,
+        mu_star_err=mu_err,
+        mu_c=mu_c,
+        eta_prefactor=float(k),
+        eta=eta_grid,
+        jammed=np.asarray(mu <= mu_c),
+        sigma_fine=sigma_fine,
+        mu_fine=mu_fine,
+        eta_fine=eta_fine,
+        gamma_dot_fine=flow_curve(sigma_fine, eta_fine),
+        slope_fine=slope_fine,
+        dst_lhs_fine=np.abs(dmu_fine) / mu_fine,
+        dst_rhs_fine=(mu_fine - mu_c) / (mu_fine + mu_c),
+        dst_region_fine=dst_region,
+        dst_roots=pad_roots(roots, params.max_roots),
+        max_slope=max_slope,
+        phi_dst=_phi_threshold(phi_a, max_slope),
+        eta_sim=eta_s,
+        eta_sim_err=eta_se,
+        mu_sim=mu_s,
+        mu_sim_err=mu_se,
+        frictional_fraction=fr,
+        provenance=Provenance.make("rheology", params),
+        **out,  # type: ignore[arg-type]
+    )
+
+
+def _simulation_part(
+    phi: FloatArray,
+    sigma: FloatArray,
+    x_fine: FloatArray,
+    eta: FloatArray,
+    eta_err: FloatArray | None,
+    mu_sim: FloatArray | None,
+    params: RheologyParams,
+) -> dict[str, object]:
+    """DST directly from the simulated viscosity: S = d ln eta_r/d ln sigma = 1."""
+    slope = np.full((phi.size, x_fine.size), np.nan)
+    roots: list[FloatArray] = []
+    for a in range(phi.size):
+        ok = np.isfinite(eta[a]) & (eta[a] > 0)
+        if ok.sum() < 2:
+            roots.append(np.empty(0))
+            continue
+        rel = None if eta_err is None else eta_err[a, ok] / eta[a, ok]
+        curve = SmoothCurve.fit(np.log(sigma[ok]), np.log(eta[a, ok]), rel, params.interpolant)
+        slope[a] = curve.derivative(x_fine)
+        roots.append(dst_roots_from_slope(x_fine, slope[a], curve.derivative))
+    with np.errstate(invalid="ignore"):
+        max_slope = np.array([np.nanmax(r) if np.any(np.isfinite(r)) else np.nan for r in slope])
+    out: dict[str, object] = {
+        "gamma_dot_sim": flow_curve(sigma[None, :], eta),
+        "slope_sim_fine": slope,
+        "dst_roots_sim": pad_roots(roots, params.max_roots),
+        "phi_dst_sim": _phi_threshold(phi, max_slope),
+    }
+    if mu_sim is not None and np.any(np.isfinite(mu_sim)):
+        mu_c_sim = params.mu_c_simulation
+        if mu_c_sim is None:
+            mu_c_sim = float(np.nanmin(mu_sim))
+        good = mu_sim > mu_c_sim
+        if np.any(good & np.isfinite(eta)):
+            out["sim_law_prefactor"] = fit_power_prefactor(eta, mu_sim, mu_c_sim)[0]
+        out["mu_c_simulation"] = mu_c_sim
+    return out
+
+
+def _wyart_cates_part(
+    phi: FloatArray,
+    sigma: FloatArray,
+    sigma_fine: FloatArray,
+    eta: FloatArray,
+    eta_err: FloatArray | None,
+    fr: FloatArray | None,
+    fr_err: FloatArray | None,
+    params: RheologyParams,
+) -> dict[str, object]:
+    """Wyart-Cates fitted to eta_sim, with its DST and shear-jamming lines."""
+    fit = fit_wyart_cates(phi, sigma, eta, eta_err, fr, fr_err)
+    wc = fit.model
+    rng = (float(sigma_fine[0]), float(sigma_fine[-1]))
+    phi_line = np.linspace(phi[0], phi[-1], params.n_phi_line)
+    return {
+        "wyart_cates": wc,
+        "wyart_cates_errors": dict(fit.errors),
+        "wyart_cates_chi2": fit.chi2_per_dof,
+        "eta_wc_fine": wc.eta_r(phi[:, None], sigma_fine[None, :]),
+        "dst_roots_wc": pad_roots([wc.dst_roots(p, rng) for p in phi], params.max_roots),
+        "phi_line": phi_line,
+        "dst_line_wc": pad_roots([wc.dst_roots(p, rng) for p in phi_line], params.max_roots),
+        "sigma_sj_wc": wc.sigma_sj(phi_line),
+        "phi_dst_wc": wc.phi_dst(rng),
+    }

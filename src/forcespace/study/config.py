@@ -1,0 +1,265 @@
+"""A study: a grid of state points (phi, sigma) and every stage's parameters, one TOML file.
+
+File layout (DESIGN.md, "study")::
+
+    name = "demo"            # optional, default: the file's stem
+    seed = 20240601          # optional, default 0; every task's seed derives from it
+
+    [grid]                   # either a full product ...
+    phi = [0.76, 0.78]       # packing fractions, each in (0, 0.9)
+    sigma = [1, 10, 100]     # imposed shear stresses [sigma0], each > 0
+    # ... or an explicit list:  points = [[0.78, 10], [0.80, 100]]
+
+    [simulate]               # one table per stage, keys = that stage's Params fields
+    n_particles = 500
+
+Each table is turned into the stage's :class:`~forcespace.params.Params` with
+:meth:`~forcespace.params.Params.from_mapping` (unknown keys, wrong types and
+out-of-range values raise :class:`~forcespace.errors.ParameterError` naming the
+key). Parameter classes are registered by dotted path in :data:`STAGE_PARAMS` and
+imported only when needed. A parameter class with fields ``phi`` and ``sigma``
+(the simulation's) receives them from each state point; setting them in the
+table is an error.
+
+>>> study = study_from_mapping(
+...     {"grid": {"phi": [0.78, 0.8], "sigma": [10]}, "seed": 3}, registry={}, name="demo"
+... )
+>>> [p.label for p in study.grid]
+['phi0.78_sigma10', 'phi0.8_sigma10']
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import itertools
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from forcespace.errors import DataFormatError, ParameterError
+from forcespace.params import Params, require_range
+
+STAGE_PARAMS: Mapping[str, str] = MappingProxyType(
+    {
+        "simulate": "forcespace.suspension.params:SuspensionParams",
+        "tile": "forcespace.tiling.build:TilingParams",
+        "correlate": "forcespace.correlation.g2:CorrelationParams",
+        "potential": "forcespace.potential.invert:PotentialParams",
+        "mc": "forcespace.montecarlo.sample:MonteCarloParams",
+        "freeenergy": "forcespace.freeenergy.curve:FreeEnergyParams",
+        "rheology": "forcespace.rheology.diagram:RheologyParams",
+    }
+)
+"""Study table name -> ``"module:Class"`` of that stage's parameters (imported lazily)."""
+
+POINT_FIELDS: tuple[str, ...] = ("phi", "sigma")
+"""Parameter fields that every state point sets (and a table may not)."""
+
+_TOP_KEYS = ("name", "seed", "grid")
+PHI_RANGE = (0.0, 0.9)  # open interval
+
+
+@dataclasses.dataclass(frozen=True)
+class StatePoint:
+    """One state point of the grid.
+
+    ``phi`` is the area fraction in (0, 0.9) [-], ``sigma`` the imposed shear stress
+    > 0 [sigma0 = F0/(6 pi a^2)].
+    """
+
+    phi: float
+    sigma: float
+
+    def __post_init__(self) -> None:
+        for name in POINT_FIELDS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f"grid.{name} must be a number, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        require_range("grid.phi", self.phi, *PHI_RANGE, lo_open=True, hi_open=True)
+        require_range("grid.sigma", self.sigma, 0.0, math.inf, lo_open=True, hi_open=True)
+
+    @property
+    def label(self) -> str:
+        """A short readable name, e.g. ``phi0.78_sigma10``."""
+        return f"phi{self.phi:g}_sigma{self.sigma:g}"
+
+    def to_dict(self) -> dict[str, float]:
+        """``{"phi": ..., "sigma": ...}`` (the point's canonical content)."""
+        return {"phi": self.phi, "sigma": self.sigma}
+
+
+@dataclasses.dataclass(frozen=True)
+class Study:
+    """A validated study: name, grid of state points, seed and stage parameters.
+
+    ``params`` maps a table name (``"simulate"``, ...) to that stage's base
+    parameters; use :meth:`params_for` to get a state point's parameters.
+    ``missing`` maps a table name whose parameter class could not be imported (and
+    which the file does not set) to the import error, so that a partial pipeline
+    can still run the stages that exist.
+    """
+
+    name: str
+    grid: tuple[StatePoint, ...]
+    seed: int = 0
+    params: Mapping[str, Params] = dataclasses.field(default_factory=dict)
+    missing: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.grid:
+            raise ParameterError("grid must hold at least one state point")
+        seen = set()
+        for point in self.grid:
+            if point in seen:
+                raise ParameterError(f"grid: state point {point.label} appears twice")
+            seen.add(point)
+        object.__setattr__(self, "grid", tuple(self.grid))
+        object.__setattr__(self, "params", dict(self.params))
+        object.__setattr__(self, "missing", dict(self.missing))
+
+    def params_for(self, table: str, point: StatePoint | None = None) -> Params:
+        """The parameters of table ``table`` at ``point`` (phi, sigma filled in)."""
+        if table not in self.params:
+            if table in self.missing:
+                raise ParameterError(
+                    f"[{table}]: its parameter class is unavailable ({self.missing[table]})"
+                )
+            raise ParameterError(f"[{table}]: no such stage table in study {self.name!r}")
+        base = self.params[table]
+        if point is None or not _takes_point(type(base)):
+            return base
+        return base.replace(**point.to_dict())
+
+
+def resolve_params_class(path: str) -> type[Params]:
+    """Import ``"module:Class"`` and check that it is a :class:`Params` subclass."""
+    module_name, _, qualname = path.partition(":")
+    obj: Any = importlib.import_module(module_name)
+    for part in qualname.split("."):
+        obj = getattr(obj, part)
+    if not (isinstance(obj, type) and issubclass(obj, Params)):
+        raise TypeError(f"{path} is not a forcespace.params.Params subclass")
+    return obj
+
+
+def _takes_point(cls: type[Params]) -> bool:
+    names = {f.name for f in dataclasses.fields(cls)}
+    return all(name in names for name in POINT_FIELDS)
+
+
+def _as_list(key: str, value: Any) -> list[Any]:
+    if not isinstance(value, list) or not value:
+        raise ParameterError(f"{key} must be a non-empty list, got {value!r}")
+    return value
+
+
+def parse_grid(table: Any) -> tuple[StatePoint, ...]:
+    """State points of a ``[grid]`` table (``phi`` x ``sigma`` product, or ``points``)."""
+    if not isinstance(table, Mapping):
+        raise ParameterError("grid must be a table with phi and sigma, or points")
+    unknown = sorted(set(table) - {"phi", "sigma", "points"})
+    if unknown:
+        raise ParameterError(f"unknown key grid.{unknown[0]}; allowed keys: phi, points, sigma")
+    if "points" in table:
+        if "phi" in table or "sigma" in table:
+            raise ParameterError("grid: give either points or phi and sigma, not both")
+        points = []
+        for i, item in enumerate(_as_list("grid.points", table["points"])):
+            if not isinstance(item, list) or len(item) != 2:
+                raise ParameterError(f"grid.points[{i}] must be [phi, sigma], got {item!r}")
+            points.append(StatePoint(*item))
+        return tuple(points)
+    if "phi" not in table or "sigma" not in table:
+        raise ParameterError("grid needs both phi and sigma (lists), or points")
+    phis = _as_list("grid.phi", table["phi"])
+    sigmas = _as_list("grid.sigma", table["sigma"])
+    return tuple(StatePoint(phi, sigma) for phi, sigma in itertools.product(phis, sigmas))
+
+
+def study_from_mapping(
+    data: Mapping[str, Any],
+    *,
+    registry: Mapping[str, str] | None = None,
+    name: str = "study",
+    source: str = "",
+) -> Study:
+    """Validate a parsed study file (see the module docstring) into a :class:`Study`.
+
+    ``registry`` defaults to :data:`STAGE_PARAMS`; tests pass a toy one.
+    """
+    registry = STAGE_PARAMS if registry is None else registry
+    unknown = sorted(set(data) - set(_TOP_KEYS) - set(registry))
+    if unknown:
+        allowed = ", ".join(sorted({*_TOP_KEYS, *registry}))
+        raise ParameterError(f"unknown key {unknown[0]}; allowed keys: {allowed}")
+    study_name = data.get("name", name)
+    if not isinstance(study_name, str) or not study_name:
+        raise ParameterError(f"name must be a non-empty string, got {study_name!r}")
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise ParameterError(f"seed must be an integer, got {seed!r}")
+    require_range("seed", seed, 0, 2**63 - 1)
+    if "grid" not in data:
+        raise ParameterError("missing table [grid] (phi and sigma lists, or points)")
+    grid = parse_grid(data["grid"])
+
+    params: dict[str, Params] = {}
+    missing: dict[str, str] = {}
+    for table, path in registry.items():
+        raw = data.get(table, {})
+        if not isinstance(raw, Mapping):
+            raise ParameterError(f"{table} must be a table of parameters, got {raw!r}")
+        try:
+            cls = resolve_params_class(path)
+        except (ImportError, AttributeError, TypeError) as exc:
+            if table in data:
+                raise ParameterError(f"[{table}]: cannot use {path} ({exc})") from exc
+            missing[table] = f"{path}: {exc}"
+            continue
+        params[table] = _build_params(cls, table, raw, grid)
+    return Study(
+        name=study_name, grid=grid, seed=seed, params=params, missing=missing, source=source
+    )
+
+
+def _build_params(
+    cls: type[Params], table: str, raw: Mapping[str, Any], grid: tuple[StatePoint, ...]
+) -> Params:
+    """Base parameters of one table, validated at every state point if they take one."""
+    if not _takes_point(cls):
+        return cls.from_mapping(raw, context=f"{table}.")
+    fixed = sorted(set(raw) & set(POINT_FIELDS))
+    if fixed:
+        raise ParameterError(f"{table}.{fixed[0]} is set by the grid; remove it from [{table}]")
+    base = cls.from_mapping({**raw, **grid[0].to_dict()}, context=f"{table}.")
+    for point in grid[1:]:
+        base.replace(**point.to_dict())  # validates each point's combination
+    return base
+
+
+def load_study(path: str | Path, *, registry: Mapping[str, str] | None = None) -> Study:
+    """Read and validate a study TOML file.
+
+    Raises :class:`DataFormatError` (naming the file and line) for a file that is
+    missing or not TOML, and :class:`ParameterError` (naming the file and key) for
+    invalid content.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise DataFormatError(f"{path}: cannot read study file ({exc.strerror})") from exc
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise DataFormatError(f"{path}: not valid TOML ({exc})") from exc
+    try:
+        return study_from_mapping(data, registry=registry, name=path.stem, source=str(path))
+    except ParameterError as exc:
+        raise ParameterError(f"{path}: {exc}") from exc

@@ -1,0 +1,432 @@
+"""Run a study: a graph of (stage, state point) tasks, cached by content key, resumable.
+
+Each task is keyed by :func:`forcespace.study.keys.task_key` (the SHA-256 of the
+canonical JSON of its stage, parameters, state point, upstream keys, seed and the
+package's major version) and its result lives at
+``<root>/results/<stage>/<key>.h5``. A task is *done* when that file exists and
+is marked complete (results are written atomically, so a killed run leaves no
+file that looks complete): a second run skips it, and a run killed halfway
+resumes where it stopped (signac-style; STYLE.md principle 11).
+
+Execution: in-process (``scheduler="serial"``), on a local Dask cluster
+(``"local"``: ``LocalCluster(n_workers=cores, threads_per_worker=1)``, the default
+when more than one task is to be computed), or on any ``dask.distributed``
+scheduler whose address is given (e.g. ``"tcp://10.0.0.1:8786"``, a SLURM
+cluster through dask-jobqueue; docs/cluster.md). Each task loads its upstream
+results from files (so remote workers need only a shared file system), writes
+its own result, and returns only its key. Results are written only here.
+
+Per-task seeds derive from the study seed and the state point's content key
+(:func:`~forcespace.study.keys.derive_seed`, salted with the stage name), so adding
+a point reseeds no other.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from forcespace.errors import ParameterError
+from forcespace.io.hdf5 import is_complete, load_result, save_result
+from forcespace.params import Params
+from forcespace.progress import ProgressCallback, report
+from forcespace.results import Provenance, Result
+from forcespace.study.config import StatePoint, Study
+from forcespace.study.keys import content_key, derive_seed, task_key
+
+Scope = Literal["point", "study"]
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskContext:
+    """Everything one task's ``compute`` may use.
+
+    ``upstream`` maps each upstream stage name to its result; for a study-wide
+    task consuming a per-point stage it is the tuple of results in grid order.
+    ``seed`` is the task's derived seed (use :meth:`rng`), ``key`` its content key.
+    """
+
+    stage: str
+    params: Params
+    point: StatePoint | None
+    upstream: dict[str, Result | tuple[Result, ...]]
+    seed: int
+    key: str
+    progress: ProgressCallback | None = None
+
+    def rng(self) -> np.random.Generator:
+        """A fresh ``numpy.random.Generator`` seeded with :attr:`seed`."""
+        return np.random.default_rng(self.seed)
+
+
+@dataclasses.dataclass(frozen=True)
+class Stage:
+    """One stage of a pipeline.
+
+    ``name`` is also the ``results/`` subfolder; ``params_key`` the study table
+    holding its parameters; ``upstream`` the stages whose results it consumes;
+    ``scope`` is ``"point"`` (once per state point) or ``"study"`` (once over the
+    grid); ``compute`` a pure function ``TaskContext -> Result``, importable at
+    module level (Dask pickles it by reference). ``version`` enters the task key:
+    bump it (e.g. with the result's ``SCHEMA_VERSION``) to invalidate cached results.
+    """
+
+    name: str
+    params_key: str
+    upstream: tuple[str, ...]
+    scope: Scope
+    compute: Callable[[TaskContext], Result]
+    version: int = 1
+
+    def __post_init__(self) -> None:
+        if not self.name or "/" in self.name or self.name.startswith("."):
+            raise ParameterError(f"stage name {self.name!r} must be a plain folder name")
+        if self.scope not in ("point", "study"):
+            raise ParameterError(
+                f"stage {self.name}: scope={self.scope!r} must be 'point' or 'study'"
+            )
+        if not callable(self.compute):
+            raise ParameterError(f"stage {self.name}: compute must be callable")
+        object.__setattr__(self, "upstream", tuple(self.upstream))
+
+
+@dataclasses.dataclass(frozen=True)
+class Task:
+    """One planned task: what to compute, where its result goes, what it reads.
+
+    ``upstream`` holds, per upstream stage, ``(name, paths, many)``: the result
+    files to load and whether they are passed as a tuple (study-wide consumer of
+    a per-point stage).
+    """
+
+    stage: str
+    point: StatePoint | None
+    key: str
+    path: Path
+    seed: int
+    params: Params
+    upstream: tuple[tuple[str, tuple[Path, ...], bool], ...]
+    upstream_keys: tuple[str, ...]
+
+    @property
+    def label(self) -> str:
+        """``stage`` or ``stage[phi.._sigma..]``, for messages."""
+        return self.stage if self.point is None else f"{self.stage}[{self.point.label}]"
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskRecord:
+    """What happened to one task: ``status`` is ``"computed"`` or ``"skipped"``."""
+
+    stage: str
+    point: StatePoint | None
+    key: str
+    path: Path
+    status: Literal["computed", "skipped"]
+
+
+@dataclasses.dataclass(frozen=True)
+class StudyRun:
+    """The outcome of :func:`run_study`: one record per task, in plan order."""
+
+    study: str
+    root: Path
+    scheduler: str
+    records: tuple[TaskRecord, ...]
+
+    @property
+    def computed(self) -> tuple[TaskRecord, ...]:
+        """Tasks computed by this run."""
+        return tuple(r for r in self.records if r.status == "computed")
+
+    @property
+    def skipped(self) -> tuple[TaskRecord, ...]:
+        """Tasks whose complete result already existed."""
+        return tuple(r for r in self.records if r.status == "skipped")
+
+    def record(self, stage: str, point: StatePoint | None = None) -> TaskRecord:
+        """The record of ``stage`` at ``point`` (``None`` for a study-wide stage)."""
+        for rec in self.records:
+            if rec.stage == stage and rec.point == point:
+                return rec
+        where = "" if point is None else f" at {point.label}"
+        raise ParameterError(f"no task {stage}{where} in study {self.study!r}")
+
+    def load(self, stage: str, point: StatePoint | None = None) -> Any:
+        """Load the result of ``stage`` at ``point`` from its file."""
+        return load_result(self.record(stage, point).path)
+
+
+def result_path(root: str | Path, stage: str, key: str) -> Path:
+    """``<root>/results/<stage>/<key>.h5``."""
+    return Path(root) / "results" / stage / f"{key}.h5"
+
+
+def _check_graph(stages: Sequence[Stage]) -> dict[str, Stage]:
+    by_name: dict[str, Stage] = {}
+    for stage in stages:
+        if stage.name in by_name:
+            raise ParameterError(f"stage {stage.name!r} is defined twice")
+        for up in stage.upstream:
+            if up not in by_name:
+                raise ParameterError(
+                    f"stage {stage.name!r}: upstream {up!r} must be a stage listed before it"
+                )
+        by_name[stage.name] = stage
+    return by_name
+
+
+def plan_study(study: Study, stages: Sequence[Stage], root: str | Path) -> tuple[Task, ...]:
+    """All tasks of ``study`` in dependency order (stages in order, points in grid order)."""
+    by_name = _check_graph(stages)
+    root = Path(root).resolve()
+    grid_key = content_key([p.to_dict() for p in study.grid])
+    keys: dict[tuple[str, StatePoint | None], str] = {}
+    tasks: list[Task] = []
+    for stage in stages:
+        points: Sequence[StatePoint | None] = study.grid if stage.scope == "point" else (None,)
+        for point in points:
+            upstream_keys: dict[str, str | tuple[str, ...]] = {}
+            upstream_files: list[tuple[str, tuple[Path, ...], bool]] = []
+            for up in stage.upstream:
+                up_stage = by_name[up]
+                if up_stage.scope == "study":
+                    ks: tuple[str, ...] = (keys[(up, None)],)
+                    many = False
+                elif point is not None:
+                    ks = (keys[(up, point)],)
+                    many = False
+                else:
+                    ks = tuple(keys[(up, p)] for p in study.grid)
+                    many = True
+                upstream_keys[up] = ks if many else ks[0]
+                upstream_files.append((up, tuple(result_path(root, up, k) for k in ks), many))
+            params = study.params_for(stage.params_key, point)
+            point_key = grid_key if point is None else content_key(point.to_dict())
+            seed = derive_seed(study.seed, point_key, salt=stage.name)
+            key = task_key(
+                stage.name, params, point, upstream_keys, seed=seed, version=stage.version
+            )
+            keys[(stage.name, point)] = key
+            flat = tuple(k for _, paths, _ in upstream_files for k in (p.stem for p in paths))
+            tasks.append(
+                Task(
+                    stage=stage.name,
+                    point=point,
+                    key=key,
+                    path=result_path(root, stage.name, key),
+                    seed=seed,
+                    params=params,
+                    upstream=tuple(upstream_files),
+                    upstream_keys=flat,
+                )
+            )
+    return tuple(tasks)
+
+
+def execute_task(
+    task: Task,
+    compute: Callable[[TaskContext], Result],
+    *_dependencies: Any,
+    progress: ProgressCallback | None = None,
+) -> str:
+    """Load the task's upstream results from files, compute, save atomically; return the key.
+
+    Extra positional arguments (the keys of upstream Dask futures) only order the
+    execution and are ignored. The result's provenance is set here (stage,
+    canonical parameters, upstream keys, seed).
+    """
+    upstream: dict[str, Result | tuple[Result, ...]] = {}
+    for name, paths, many in task.upstream:
+        loaded = tuple(load_result(p) for p in paths)
+        upstream[name] = loaded if many else loaded[0]
+    context = TaskContext(
+        stage=task.stage,
+        params=task.params,
+        point=task.point,
+        upstream=upstream,
+        seed=task.seed,
+        key=task.key,
+        progress=progress,
+    )
+    result = compute(context)
+    if not dataclasses.is_dataclass(result) or isinstance(result, type):
+        raise TypeError(f"{task.label}: compute returned {type(result).__name__}, not a Result")
+    if any(f.name == "provenance" for f in dataclasses.fields(result)):
+        provenance = Provenance.make(task.stage, task.params, task.upstream_keys, task.seed)
+        result = dataclasses.replace(result, provenance=provenance)
+    save_result(result, task.path)
+    return task.key
+
+
+class _Tally:
+    """Overall progress: tasks done per stage, reported as one callback stream."""
+
+    def __init__(self, tasks: Sequence[Task], progress: ProgressCallback | None) -> None:
+        self.progress = progress
+        self.total = len(tasks)
+        self.per_stage: dict[str, list[int]] = {}
+        for task in tasks:
+            self.per_stage.setdefault(task.stage, [0, 0])[1] += 1
+        self.done = 0
+
+    def info(self, extra: str = "") -> str:
+        text = " | ".join(f"{s} {d}/{t}" for s, (d, t) in self.per_stage.items())
+        return f"{text} | {extra}" if extra else text
+
+    def finish(self, task: Task) -> None:
+        self.done += 1
+        self.per_stage[task.stage][0] += 1
+        report(self.progress, self.done, self.total, self.info())
+
+    def inner(self, task: Task) -> ProgressCallback | None:
+        if self.progress is None:
+            return None
+
+        def callback(done: int, total: int, info: str = "") -> None:
+            extra = f"{task.label} {done}/{total}" + (f" {info}" if info else "")
+            report(self.progress, self.done, self.total, self.info(extra))
+
+        return callback
+
+
+def _default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def run_study(
+    study: Study,
+    stages: Sequence[Stage],
+    root: str | Path,
+    *,
+    scheduler: str | None = None,
+    progress: ProgressCallback | None = None,
+    n_workers: int | None = None,
+    point_index: int | None = None,
+) -> StudyRun:
+    """Run every task of ``study`` whose complete result is not yet under ``root``.
+
+    ``scheduler``: ``"serial"`` (in this process), ``"local"`` (a local Dask
+    cluster of ``n_workers`` single-threaded worker processes, default: the
+    usable cores) or the address of a running ``dask.distributed`` scheduler;
+    ``None`` picks ``"serial"`` for at most one task to compute and ``"local"``
+    otherwise. ``progress(done, total, info)`` reports tasks done over all stages
+    and points (``info`` gives the per-stage counts and, in serial mode, the
+    running task's own progress). ``point_index`` restricts the run to the
+    per-point tasks of ``study.grid[point_index]`` (one array job per state point
+    on a cluster; the study-wide stages then run in a final plain run). Raises
+    whatever a task raises (after cancelling the rest); results already written
+    stay valid for the next run.
+    """
+    by_name = {s.name: s for s in stages}
+    tasks = plan_study(study, stages, root)
+    if point_index is not None:
+        if isinstance(point_index, bool) or not isinstance(point_index, int):
+            raise ParameterError(f"point_index must be an integer, got {point_index!r}")
+        if not 0 <= point_index < len(study.grid):
+            raise ParameterError(
+                f"point_index={point_index} must lie in [0, {len(study.grid) - 1}]"
+            )
+        tasks = tuple(t for t in tasks if t.point == study.grid[point_index])
+    done = {t.key for t in tasks if is_complete(t.path)}
+    pending = [t for t in tasks if t.key not in done]
+    planned = {t.key for t in tasks}
+    for task in pending:
+        for _, paths, _ in task.upstream:
+            for path in paths:
+                if path.stem not in planned and not is_complete(path):
+                    raise ParameterError(
+                        f"{task.label} needs {path.parent.name} results that this run does "
+                        "not compute; run the whole study first"
+                    )
+    if scheduler is None:
+        scheduler = "serial" if len(pending) <= 1 else "local"
+    if not isinstance(scheduler, str) or not scheduler:
+        raise ParameterError(f"scheduler={scheduler!r} must be 'serial', 'local' or an address")
+    tally = _Tally(tasks, progress)
+    for task in tasks:
+        if task.key in done:
+            tally.finish(task)
+    if pending and scheduler == "serial":
+        for task in pending:
+            execute_task(task, by_name[task.stage].compute, progress=tally.inner(task))
+            tally.finish(task)
+    elif pending:
+        _run_dask(pending, by_name, scheduler, tally, n_workers)
+    records = tuple(
+        TaskRecord(
+            stage=t.stage,
+            point=t.point,
+            key=t.key,
+            path=t.path,
+            status="skipped" if t.key in done else "computed",
+        )
+        for t in tasks
+    )
+    root = Path(root).resolve()
+    return StudyRun(study=study.name, root=root, scheduler=scheduler, records=records)
+
+
+def _run_dask(
+    pending: Sequence[Task],
+    by_name: dict[str, Stage],
+    scheduler: str,
+    tally: _Tally,
+    n_workers: int | None,
+) -> None:
+    """Submit the pending tasks to a Dask cluster, upstream futures as dependencies."""
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler == "local":
+        workers = n_workers if n_workers is not None else _default_workers()
+        if workers < 1:
+            raise ParameterError(f"n_workers={workers} must lie in [1, inf)")
+        cluster = LocalCluster(
+            n_workers=min(workers, len(pending)),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+        )
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=30)
+        except (OSError, ValueError, TimeoutError) as exc:
+            raise ParameterError(
+                f"scheduler={scheduler!r}: cannot connect to a Dask scheduler ({exc})"
+            ) from exc
+    try:
+        futures: dict[str, Any] = {}
+        owner: dict[str, Task] = {}
+        for task in pending:
+            deps = [futures[k] for k in task.upstream_keys if k in futures]
+            future = client.submit(
+                execute_task,
+                task,
+                by_name[task.stage].compute,
+                *deps,
+                key=f"{task.stage}-{task.key}",
+                pure=False,
+            )
+            futures[task.key] = future
+            owner[future.key] = task
+        try:
+            for future in as_completed(list(futures.values())):
+                future.result()  # re-raises the task's exception here
+                tally.finish(owner[future.key])
+        except BaseException:
+            client.cancel(list(futures.values()))
+            raise
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,141 @@
+"""Parameters of the dense-suspension simulator (stage 1).
+
+Defaults are METHODS.md section 00, decisions 1-5, and section 2.9 (the seed's
+LF_DEM parameter set). Units: lengths [a], forces [F0], stresses [sigma0],
+rates [gamma_dot0], stiffnesses [F0/a].
+
+>>> p = SuspensionParams(n_particles=500, phi=0.78, sigma=10.0)
+>>> round(p.resolved_kn(), 1)
+2000.0
+>>> SuspensionParams(phi=0.95)
+Traceback (most recent call last):
+...
+forcespace.errors.ParameterError: phi=0.95 must lie in (0.0, 0.9)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import ClassVar, Literal
+
+import numpy as np
+
+from forcespace.errors import ParameterError
+from forcespace.params import Params, require_choice, require_positive, require_range
+
+#: LF_DEM reference stiffnesses k_n [F0/a] at sigma/sigma0 = 1, 10, 100 (METHODS.md 00, decision 3).
+KN_REFERENCE_SIGMA = (1.0, 10.0, 100.0)
+KN_REFERENCE_VALUE = (1000.0, 2000.0, 10000.0)
+
+
+def automatic_kn(sigma: float) -> float:
+    """k_n [F0/a] for a stress sigma [sigma0]: LF_DEM's reference values, log-log interpolated.
+
+    log k_n is piecewise linear in log sigma through (1, 1000), (10, 2000), (100, 10000),
+    extrapolated with the end slopes (METHODS.md 00, decision 3).
+
+    >>> automatic_kn(1.0), automatic_kn(100.0)
+    (1000.0, 10000.0)
+    """
+    require_positive("sigma", sigma)
+    ls = np.log10(np.asarray(KN_REFERENCE_SIGMA))
+    lk = np.log10(np.asarray(KN_REFERENCE_VALUE))
+    x = math.log10(sigma)
+    if x <= ls[0]:
+        slope = (lk[1] - lk[0]) / (ls[1] - ls[0])
+        y = lk[0] + slope * (x - ls[0])
+    elif x >= ls[-1]:
+        slope = (lk[-1] - lk[-2]) / (ls[-1] - ls[-2])
+        y = lk[-1] + slope * (x - ls[-1])
+    else:
+        y = float(np.interp(x, ls, lk))
+    return float(round(10.0**y, 9))
+
+
+@dataclasses.dataclass(frozen=True)
+class SuspensionParams(Params):
+    """Everything that defines a stage-1 run (a frozen value; see METHODS.md section 2).
+
+    Exactly one of ``sigma`` (stress control, the paper's protocol) and ``shear_rate``
+    (rate control) is set.
+    """
+
+    STAGE: ClassVar[str] = "suspension"
+
+    n_particles: int = 500  # N, bidisperse 1 : 1.4 radii, equal total area per species
+    phi: float = 0.78  # area fraction sum(pi a_i^2)/(L_x L_y), in (0, 0.9)
+    sigma: float | None = 10.0  # imposed shear stress [sigma0]; None for rate control
+    shear_rate: float | None = None  # imposed shear rate [gamma_dot0]; None for stress control
+    mu_f: float = 1.0  # Coulomb friction coefficient (static = dynamic)
+    lambda_repulsion: float = 0.02  # Debye length of the repulsion [a]
+    kn: float | None = None  # normal contact stiffness [F0/a]; None: automatic_kn(sigma)
+    kt_ratio: float = 0.5  # k_t / k_n
+    contact_relaxation_time: float = 1e-3  # t_c; normal dashpot 4 k_n t_c [1/gamma_dot0]
+    lub_max_gap: float = 0.5  # lubrication range in reduced gap xi
+    lub_regularization: float = 1e-3  # delta in 1/(xi + delta)
+    lubrication: Literal["tangential", "normal"] = "tangential"
+    disp_max: float = 1e-3  # largest non-affine displacement per step [a]
+    skin: float = 0.5  # Verlet skin of the pair list [a]
+    equilibration_strain: float = 1.0  # strain run before the first snapshot
+    n_snapshots: int = 10  # snapshots recorded after equilibration
+    snapshot_strain_interval: float = 0.1  # strain between snapshots
+    record_interval: int = 20  # steps between two rows of the rheology time series
+    max_overlap: float = 0.03  # largest allowed overlap / a (warning and flag above)
+    seed: int = 0  # seed of the initial configuration
+    solver: Literal["auto", "cholmod", "qdldl", "splu"] = "auto"
+    integrator: Literal["euler"] = "euler"
+    checkpoint_interval: float = 0.5  # strain between checkpoints (when a path is given)
+
+    def validate(self) -> None:
+        """Check every field; messages name the parameter and its allowed range."""
+        if isinstance(self.n_particles, bool) or not isinstance(self.n_particles, int):
+            raise ParameterError(f"n_particles={self.n_particles!r} must be an integer")
+        if self.n_particles < 2:
+            raise ParameterError(f"n_particles={self.n_particles} must be at least 2")
+        require_range("phi", self.phi, 0.0, 0.9, lo_open=True, hi_open=True)
+        if (self.sigma is None) == (self.shear_rate is None):
+            raise ParameterError("give exactly one of sigma (stress control) and shear_rate")
+        if self.sigma is not None:
+            require_positive("sigma", self.sigma)
+        if self.shear_rate is not None:
+            require_positive("shear_rate", self.shear_rate)
+        require_range("mu_f", self.mu_f, 0.0, None)
+        require_positive("lambda_repulsion", self.lambda_repulsion)
+        if self.kn is not None:
+            require_positive("kn", self.kn)
+        require_range("kt_ratio", self.kt_ratio, 0.0, None)
+        require_positive("contact_relaxation_time", self.contact_relaxation_time)
+        require_range("lub_max_gap", self.lub_max_gap, 0.0, 1.0, lo_open=True)
+        require_range("lub_regularization", self.lub_regularization, 0.0, 0.1, lo_open=True)
+        require_choice("lubrication", self.lubrication, ("tangential", "normal"))
+        require_range("disp_max", self.disp_max, 0.0, 0.05, lo_open=True)
+        require_range("skin", self.skin, 0.05, 5.0)
+        require_range("equilibration_strain", self.equilibration_strain, 0.0, None)
+        if self.n_snapshots < 0:
+            raise ParameterError(f"n_snapshots={self.n_snapshots} must be >= 0")
+        require_positive("snapshot_strain_interval", self.snapshot_strain_interval)
+        if self.record_interval < 1:
+            raise ParameterError(f"record_interval={self.record_interval} must be >= 1")
+        require_positive("max_overlap", self.max_overlap)
+        require_choice("solver", self.solver, ("auto", "cholmod", "qdldl", "splu"))
+        require_choice("integrator", self.integrator, ("euler",))
+        require_positive("checkpoint_interval", self.checkpoint_interval)
+
+    @property
+    def stress_controlled(self) -> bool:
+        """True when the shear stress is imposed."""
+        return self.sigma is not None
+
+    def resolved_kn(self) -> float:
+        """k_n [F0/a]: the user's value, or :func:`automatic_kn` (rate control: at sigma = 10)."""
+        if self.kn is not None:
+            return float(self.kn)
+        return automatic_kn(self.sigma if self.sigma is not None else 10.0)
+
+    @property
+    def total_strain(self) -> float:
+        """Equilibration plus the strain spanned by the snapshots."""
+        return self.equilibration_strain + max(self.n_snapshots - 1, 0) * (
+            self.snapshot_strain_interval
+        )

@@ -1,0 +1,331 @@
+"""One time step of the stress- or rate-controlled simulator (METHODS.md 2.2, 2.8).
+
+A step is :func:`evaluate` (forces and velocities at the current state: the two
+solves U_H, U_RC with one factorization, the shear rate from the stress condition)
+followed by :func:`advance` (explicit Euler update of positions, Lees-Edwards offset
+and tangential springs, and the Verlet-list check). The state is a frozen value;
+:class:`Engine` only caches the pattern and the symbolic factorization of the
+current pair list.
+
+Stress control (Mari et al. 2015): with R U_H = b_H (unit rate, affine drive) and
+R U_RC = F_spring + F_rep, the stress splits as sigma = rate sigma_H + sigma_RC and
+
+    rate = (sigma_target - sigma_RC,xy) / sigma_H,xy,
+
+so the imposed sigma_xy holds at every step. Stresses are tension positive
+(METHODS.md 00, decision 5): the virial -(1/A) sum sym(r (x) f_{i->j}) of every pair
+force plus the solvent 2 eta0 E (= rate/(6 pi) in F0/a^2).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from forcespace.errors import ConvergenceError
+from forcespace.geometry.lees_edwards import advance_offset, remap_image_shifts, sheared_box_cell
+from forcespace.geometry.neighbors import neighbor_pairs
+from forcespace.suspension import kernels
+from forcespace.suspension.params import SuspensionParams
+from forcespace.suspension.resistance import CholeskySolver, Pattern, assemble
+from forcespace.units import SIGMA0
+
+
+@dataclasses.dataclass(frozen=True)
+class Model:
+    """The numbers of the force laws and of the control, in code units."""
+
+    kn: float
+    kt: float
+    mu_f: float
+    t_c: float
+    delta: float
+    gap_max: float
+    debye: float
+    tangential: bool
+    sigma_code: float  # imposed sigma_xy [F0/a^2] (nan in rate control)
+    shear_rate: float  # imposed rate (nan in stress control)
+    disp_max: float
+    skin: float
+
+    @classmethod
+    def from_params(cls, p: SuspensionParams) -> Model:
+        """Model of a parameter set (k_n resolved, sigma converted to F0/a^2)."""
+        kn = p.resolved_kn()
+        return cls(
+            kn=kn,
+            kt=p.kt_ratio * kn,
+            mu_f=p.mu_f,
+            t_c=p.contact_relaxation_time,
+            delta=p.lub_regularization,
+            gap_max=p.lub_max_gap,
+            debye=p.lambda_repulsion,
+            tangential=p.lubrication == "tangential",
+            sigma_code=math.nan if p.sigma is None else p.sigma * SIGMA0,
+            shear_rate=math.nan if p.shear_rate is None else float(p.shear_rate),
+            disp_max=p.disp_max,
+            skin=p.skin,
+        )
+
+    def list_cutoff(self, a_max: float) -> float:
+        """Verlet-list cutoff: the largest interaction range (1 + gap_max/2)(2 a_max) + skin."""
+        return (1.0 + 0.5 * self.gap_max) * 2.0 * a_max + self.skin
+
+
+@dataclasses.dataclass(frozen=True)
+class State:
+    """Complete dynamical state (with the Verlet list), enough to continue bit for bit."""
+
+    positions: np.ndarray  # (N, 2) [a], not wrapped between list rebuilds
+    radii: np.ndarray  # (N,)
+    box: tuple[float, float]  # (L_x, L_y)
+    le_offset: float  # in [0, L_x)
+    time: float
+    strain: float
+    step: int
+    pair_i: np.ndarray  # (E,) int64
+    pair_j: np.ndarray  # (E,) int64
+    shift: np.ndarray  # (E, 2) int64
+    xi_t: np.ndarray  # (E, 2) tangential stretch [a]
+    contact_state: np.ndarray  # (E,) int8 ContactState
+    disp_na: np.ndarray  # (N, 2) non-affine displacement since the last rebuild [a]
+    strain_rebuild: float  # strain at the last rebuild
+
+    @property
+    def cell_matrix(self) -> np.ndarray:
+        """(2, 2) cell with columns a1, a2 (Lees-Edwards, geometry.lees_edwards)."""
+        return sheared_box_cell(self.box[0], self.box[1], self.le_offset).matrix
+
+
+@dataclasses.dataclass(frozen=True)
+class Evaluation:
+    """Everything computed at one state: velocities, rate, forces and stresses."""
+
+    velocity: np.ndarray  # (3N,) (U_x, U_y, Omega) per particle
+    shear_rate: float
+    dt: float
+    normal: np.ndarray
+    branch: np.ndarray
+    gap: np.ndarray
+    active: np.ndarray
+    xi_t: np.ndarray  # stretch after the contact update of this step
+    contact_state: np.ndarray
+    slip: np.ndarray  # (E,) slip velocity v_s
+    f_spring: np.ndarray  # (E, 2) by i on j (contact pairs only)
+    f_dashpot: np.ndarray  # (E, 2) resistive force of contact pairs
+    f_lub: np.ndarray  # (E, 2) resistive force of non-contact pairs
+    f_rep: np.ndarray  # (E, 2)
+    stress: dict  # part -> (xx, xy, yy) [F0/a^2]
+    residual: float  # max |R U - F| / max |F|
+    max_overlap: float  # largest -h [a]
+
+
+def build_pairs(
+    positions: np.ndarray, radii: np.ndarray, box: tuple[float, float], offset: float, model: Model
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Wrap positions into the centred cell and build the Verlet list.
+
+    Returns (wrapped positions, i, j, shift) with pairs closer than their own range
+    (1 + gap_max/2)(a_i + a_j) + skin.
+    """
+    cell = sheared_box_cell(box[0], box[1], offset)
+    wrapped, _ = cell.wrap_with_shift(positions, centred=True)
+    r_cut = model.list_cutoff(float(radii.max()))
+    if 2.0 * r_cut >= 2.0 * cell.inscribed_radius:
+        from forcespace.errors import ParameterError
+
+        raise ParameterError(
+            f"cell (L_x={box[0]:.3g}, L_y={box[1]:.3g}) too small for the interaction range "
+            f"{r_cut:.3g}: increase n_particles"
+        )
+    nl = neighbor_pairs(wrapped, cell, r_cut)
+    dist = nl.distance
+    keep = dist < (1.0 + 0.5 * model.gap_max) * (radii[nl.i] + radii[nl.j]) + model.skin
+    return (
+        np.ascontiguousarray(wrapped),
+        np.ascontiguousarray(nl.i[keep]),
+        np.ascontiguousarray(nl.j[keep]),
+        np.ascontiguousarray(nl.shift[keep]),
+    )
+
+
+def initial_state(positions: np.ndarray, radii: np.ndarray, box: tuple[float, float], model: Model) -> State:
+    """A state at rest (t = 0, strain 0, offset 0) with a fresh Verlet list."""
+    pos, pi, pj, sh = build_pairs(positions, radii, box, 0.0, model)
+    e = pi.shape[0]
+    return State(
+        positions=pos,
+        radii=np.asarray(radii, dtype=np.float64),
+        box=(float(box[0]), float(box[1])),
+        le_offset=0.0,
+        time=0.0,
+        strain=0.0,
+        step=0,
+        pair_i=pi,
+        pair_j=pj,
+        shift=sh,
+        xi_t=np.zeros((e, 2)),
+        contact_state=np.zeros(e, dtype=np.int8),
+        disp_na=np.zeros_like(pos),
+        strain_rebuild=0.0,
+    )
+
+
+class Engine:
+    """Caches the resistance pattern and the symbolic factorization of one pair list."""
+
+    def __init__(self, model: Model, solver: str) -> None:
+        self.model = model
+        self.solver_name = solver
+        self._key: tuple[int, int] | None = None
+        self.pattern: Pattern | None = None
+        self.solver: CholeskySolver | None = None
+
+    def _prepare(self, state: State) -> None:
+        key = (id(state.pair_i), state.pair_i.shape[0])
+        if key != self._key or self.pattern is None:
+            self.pattern = Pattern(state.radii.shape[0], state.pair_i, state.pair_j)
+            self.solver = CholeskySolver(self.pattern, self.solver_name)
+            self._key = key
+            self._hold = state.pair_i  # keep the array alive so its id stays unique
+
+    def evaluate(self, state: State, check_residual: bool = False) -> Evaluation:
+        """Forces, velocities and shear rate at ``state`` (METHODS.md 2.8, steps 1-5)."""
+        m = self.model
+        self._prepare(state)
+        pat, solver = self.pattern, self.solver
+        cell = state.cell_matrix
+        lx, ly = state.box
+        area = lx * ly
+        n = state.radii.shape[0]
+        (normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_t, cstate) = (
+            kernels.pair_terms(
+                state.positions, state.radii, state.pair_i, state.pair_j, state.shift, cell,
+                state.xi_t, state.contact_state, m.kn, m.kt, m.mu_f, m.t_c, m.delta,
+                m.gap_max, m.debye, m.tangential,
+            )
+        )
+        data = assemble(
+            state.radii, state.pair_i, state.pair_j, normal, coef, active,
+            pat.diag_slot, pat.pair_slot, pat.nnz,
+        )
+        solver.factor(data)
+        b_h = kernels.affine_rhs(
+            state.positions, state.radii, ly, state.pair_i, state.pair_j, state.shift,
+            normal, coef, active,
+        )
+        f_rc = kernels.gather(n, state.pair_i, state.pair_j, f_spring + f_rep, tq_spring)
+        rhs = np.column_stack((b_h, f_rc))
+        sol = solver.solve(rhs)
+        u_h = np.ascontiguousarray(sol[:, 0])
+        u_rc = np.ascontiguousarray(sol[:, 1])
+        args = (state.pair_i, state.pair_j, state.shift, normal, coef, active)
+        fh, _, _ = kernels.resistive_forces(u_h, 1.0, ly, *args)
+        frc, _, _ = kernels.resistive_forces(u_rc, 0.0, ly, *args)
+        solvent = 1.0 / (6.0 * math.pi)  # 2 eta0 E_xy at unit rate, F0/a^2
+        s_h = kernels.virial(branch, fh, area)
+        s_h[1] += solvent
+        s_rc = kernels.virial(branch, frc, area)
+        s_spring = kernels.virial(branch, f_spring, area)
+        s_rep = kernels.virial(branch, f_rep, area)
+        s_rc_total = s_rc + s_spring + s_rep
+        if math.isnan(m.sigma_code):
+            rate = m.shear_rate
+        else:
+            if not s_h[1] > 0.0:
+                raise ConvergenceError(f"rate-proportional shear stress {s_h[1]} is not positive")
+            rate = (m.sigma_code - s_rc_total[1]) / s_h[1]
+        u = rate * u_h + u_rc
+        f_res, _, slip = kernels.resistive_forces(u, rate, ly, *args)
+        contact = cstate != 0
+        f_dash = np.where(contact[:, None], f_res, 0.0)
+        f_lub = np.where(contact[:, None], 0.0, f_res)
+        s_res = rate * (s_h - np.array([0.0, solvent, 0.0])) + s_rc
+        s_dash = kernels.virial(branch, f_dash, area)
+        stress = {
+            "contact": s_spring + s_dash,
+            "repulsion": s_rep,
+            "lubrication": s_res - s_dash,
+            "solvent": np.array([0.0, rate * solvent, 0.0]),
+        }
+        uv = u.reshape(n, 3)
+        v_na = np.hypot(uv[:, 0] - rate * state.positions[:, 1], uv[:, 1]).max()
+        v_slide = np.abs(slip[contact]).max() if contact.any() else 0.0
+        v_max = max(v_na, v_slide, abs(rate))
+        dt = m.disp_max / v_max if v_max > 0.0 else m.disp_max
+        residual = 0.0
+        if check_residual:
+            full = pat.full(data)
+            rhs_total = rate * b_h + f_rc
+            scale = max(np.abs(rhs_total).max(), 1e-300)
+            residual = float(np.abs(full @ u - rhs_total).max() / scale)
+        overlap = float(max(0.0, -(np.linalg.norm(branch, axis=1) - state.radii[state.pair_i]
+                                  - state.radii[state.pair_j]).min())) if gap.size else 0.0
+        return Evaluation(
+            velocity=u, shear_rate=float(rate), dt=float(dt), normal=normal, branch=branch,
+            gap=gap, active=active, xi_t=xi_t, contact_state=cstate, slip=slip,
+            f_spring=f_spring, f_dashpot=f_dash, f_lub=f_lub, f_rep=f_rep, stress=stress,
+            residual=residual, max_overlap=overlap,
+        )
+
+
+def advance(state: State, ev: Evaluation, model: Model) -> State:
+    """Explicit Euler: x += U dt, xi_t += v_s t dt, offset += rate L_y dt; Verlet check.
+
+    The list is rebuilt when 2 max|non-affine displacement| + |strain since rebuild|
+    r_cut could exceed the skin (pair distances change by at most that much).
+    """
+    dt = ev.dt
+    rate = ev.shear_rate
+    n = state.radii.shape[0]
+    uv = ev.velocity.reshape(n, 3)
+    pos = state.positions + uv[:, :2] * dt
+    na = uv[:, :2].copy()
+    na[:, 0] -= rate * state.positions[:, 1]
+    disp_na = state.disp_na + na * dt
+    tangent = np.column_stack((-ev.normal[:, 1], ev.normal[:, 0]))
+    contact = (ev.contact_state != 0)[:, None]
+    xi_t = np.where(contact, ev.xi_t + (ev.slip * dt)[:, None] * tangent, 0.0)
+    lx, ly = state.box
+    offset, wraps = advance_offset(state.le_offset, rate, ly, dt, lx)
+    shift = remap_image_shifts(state.shift, wraps) if wraps else state.shift
+    strain = state.strain + rate * dt
+    new = dataclasses.replace(
+        state, positions=pos, le_offset=offset, time=state.time + dt, strain=strain,
+        step=state.step + 1, shift=shift, xi_t=xi_t, contact_state=ev.contact_state,
+        disp_na=disp_na,
+    )
+    r_cut = model.list_cutoff(float(state.radii.max()))
+    moved = 2.0 * math.sqrt(float((disp_na**2).sum(axis=1).max()))
+    moved += abs(strain - state.strain_rebuild) * r_cut
+    if moved > model.skin:
+        new = rebuild(new, model)
+    return new
+
+
+def rebuild(state: State, model: Model) -> State:
+    """New Verlet list from wrapped positions; carries xi_t and states of lasting pairs."""
+    cell = sheared_box_cell(state.box[0], state.box[1], state.le_offset)
+    _, wrap = cell.wrap_with_shift(state.positions, centred=True)
+    pos, pi, pj, sh = build_pairs(state.positions, state.radii, state.box, state.le_offset, model)
+    xi_t = np.zeros((pi.shape[0], 2))
+    cstate = np.zeros(pi.shape[0], dtype=np.int8)
+    old = np.flatnonzero(state.contact_state != 0)
+    if old.size:
+        oi, oj = state.pair_i[old], state.pair_j[old]
+        osh = state.shift[old] + wrap[oj] - wrap[oi]
+        lookup = {
+            (int(a), int(b), int(c), int(d)): k
+            for k, (a, b, c, d) in enumerate(zip(oi, oj, osh[:, 0], osh[:, 1]))
+        }
+        for k in range(pi.shape[0]):
+            hit = lookup.get((int(pi[k]), int(pj[k]), int(sh[k, 0]), int(sh[k, 1])))
+            if hit is not None:
+                xi_t[k] = state.xi_t[old[hit]]
+                cstate[k] = state.contact_state[old[hit]]
+    return dataclasses.replace(
+        state, positions=pos, pair_i=pi, pair_j=pj, shift=sh, xi_t=xi_t, contact_state=cstate,
+        disp_na=np.zeros_like(pos), strain_rebuild=state.strain,
+    )

@@ -1,0 +1,116 @@
+"""flow_diagram: the DST condition on mu* reproduces a known model's exact DST roots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from forcespace.errors import ParameterError
+from forcespace.rheology.diagram import FlowDiagram, RheologyParams, flow_diagram
+from forcespace.rheology.wyart_cates import WyartCates
+
+WC = WyartCates(phi_j0=0.84, phi_jmu=0.795, sigma_star=2.0, beta=1.2, alpha_s=1.5)
+MU_C, K = 0.28, 0.5
+PHI = np.array([0.74, 0.77, 0.783, 0.786, 0.79])
+SIGMA = np.logspace(-2, 3, 41)
+
+
+def mu_from_eta(eta: np.ndarray) -> np.ndarray:
+    """Invert eta = K mu (mu - mu_c)^-2 on its branch mu > mu_c."""
+    b = 2 * eta * MU_C + K
+    return (b + np.sqrt(b**2 - 4 * eta**2 * MU_C**2)) / (2 * eta)
+
+
+@pytest.fixture(scope="module")
+def diagram() -> FlowDiagram:
+    eta = WC.eta_r(PHI[:, None], SIGMA[None, :])
+    mu = mu_from_eta(eta)
+    frac = np.broadcast_to(WC.frictional_fraction(SIGMA), eta.shape)
+    return flow_diagram(
+        PHI,
+        SIGMA,
+        mu,
+        np.full(mu.shape, 1e-3),
+        RheologyParams(mu_c=MU_C),
+        eta_sim=eta,
+        eta_sim_err=0.02 * eta,
+        mu_sim=mu,
+        frictional_fraction=frac,
+        frictional_fraction_err=np.full(eta.shape, 0.01),
+    )
+
+
+def test_theory_roots_match_exact_roots(diagram: FlowDiagram) -> None:
+    assert diagram.eta_prefactor == pytest.approx(K, rel=1e-10)
+    np.testing.assert_allclose(diagram.eta, WC.eta_r(PHI[:, None], SIGMA[None, :]), rtol=1e-10)
+    for a, phi in enumerate(PHI):
+        exact = WC.dst_roots(phi, (SIGMA[0], SIGMA[-1]))
+        got = diagram.dst_roots[a][np.isfinite(diagram.dst_roots[a])]
+        assert got.size == exact.size, (phi, got, exact)
+        np.testing.assert_allclose(got, exact, rtol=0.04)  # PCHIP, 8 points per decade
+        sim = diagram.dst_roots_sim[a][np.isfinite(diagram.dst_roots_sim[a])]
+        np.testing.assert_allclose(sim, exact, rtol=0.03)
+        wc = diagram.dst_roots_wc[a][np.isfinite(diagram.dst_roots_wc[a])]
+        np.testing.assert_allclose(wc, exact, rtol=1e-3)
+    for phi_dst in (diagram.phi_dst, diagram.phi_dst_sim, diagram.phi_dst_wc):
+        assert phi_dst == pytest.approx(WC.phi_dst((SIGMA[0], SIGMA[-1])), abs=3e-3)
+
+
+def test_region_flow_curves_and_seed_condition(diagram: FlowDiagram) -> None:
+    # inside the DST region the flow curve decreases, outside it increases
+    for a in range(PHI.size):
+        g = diagram.gamma_dot_fine[a]
+        dg = np.diff(g)
+        region = diagram.dst_region_fine[a]
+        inner = region[:-1] & region[1:]
+        outer = ~region[:-1] & ~region[1:]
+        assert np.all(dg[inner] < 0) and np.all(dg[outer] > 0)
+        # seed Eq. 8: LHS > RHS exactly where the slope exceeds 1
+        lhs, rhs = diagram.dst_lhs_fine[a], diagram.dst_rhs_fine[a]
+        np.testing.assert_array_equal(lhs > rhs, region)
+    assert not diagram.jammed.any()
+
+
+def test_wyart_cates_fit_recovered(diagram: FlowDiagram) -> None:
+    wc = diagram.wyart_cates
+    assert wc is not None and diagram.wyart_cates_errors is not None
+    assert wc.sigma_star == pytest.approx(2.0, rel=1e-3)
+    assert wc.phi_jmu == pytest.approx(0.795, abs=1e-4)
+    sj = diagram.sigma_sj_wc
+    assert np.all(np.isnan(sj[diagram.phi_line < wc.phi_jmu]))
+
+
+def test_save_load_roundtrip(diagram: FlowDiagram, tmp_path: Path) -> None:
+    path = diagram.save(tmp_path / "fd.h5")
+    back = FlowDiagram.load(path)
+    np.testing.assert_array_equal(back.dst_roots, diagram.dst_roots)
+    assert back.params == diagram.params
+    assert back.wyart_cates == diagram.wyart_cates
+    assert back.phi_dst == diagram.phi_dst
+
+
+def test_mu_c_default_and_errors() -> None:
+    phi = np.array([0.78, 0.80])
+    sigma = np.array([10.0, 100.0])
+    mu = np.array([[0.35, 0.33], [0.31, 0.29]])
+    fd = flow_diagram(phi, sigma, mu)
+    assert fd.mu_c == 0.29 and fd.jammed[1, 1] and np.isinf(fd.eta[1, 1])
+    with pytest.raises(ParameterError, match="mu_c"):
+        flow_diagram(np.array([0.7, 0.75]), sigma, mu)
+    with pytest.raises(ParameterError, match="eta_sim"):
+        flow_diagram(phi, sigma, mu, eta_sim=np.ones((3, 2)))
+    with pytest.raises(ParameterError, match="sigma"):
+        flow_diagram(phi, sigma[::-1], mu)
+    with pytest.raises(ParameterError, match="law"):
+        RheologyParams(law="cubic")  # type: ignore[arg-type]
+
+
+def test_boyer_law_option() -> None:
+    phi = np.array([0.78, 0.80])
+    sigma = np.array([1.0, 10.0, 100.0])
+    mu = np.array([[0.37, 0.35, 0.33], [0.34, 0.31, 0.29]])
+    fd = flow_diagram(phi, sigma, mu, params=RheologyParams(law="boyer"))
+    assert np.all(np.diff(fd.eta[0]) > 0)
+    assert np.isinf(fd.eta[1, 2])

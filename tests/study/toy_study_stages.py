@@ -1,0 +1,97 @@
+"""Toy stages for the runner tests: importable (Dask pickles them by reference).
+
+Three stages: ``sample`` (per point, random numbers), ``square`` (per point, reads
+``sample``; optionally slow through the FORCESPACE_TOY_DELAY environment variable,
+which does not enter any key) and ``summary`` (study-wide, reads every ``square``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+
+import numpy as np
+
+from forcespace.params import Params, require_range
+from forcespace.progress import report
+from forcespace.results import Provenance, Result
+from forcespace.study.runner import Stage, TaskContext
+
+
+@dataclasses.dataclass(frozen=True)
+class ToyParams(Params):
+    n: int = 16  # samples per point
+    scale: float = 1.0
+    phi: float = 0.5  # set by the grid
+    sigma: float = 1.0  # set by the grid
+
+    def validate(self) -> None:
+        require_range("n", self.n, 1, 10**6)
+        require_range("scale", self.scale, 0.0, None, lo_open=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class SummaryParams(Params):
+    power: float = 1.0
+
+    def validate(self) -> None:
+        require_range("power", self.power, 0.0, 4.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class ToySample(Result):
+    values: np.ndarray  # (n,)
+    phi: float
+    sigma: float
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+
+@dataclasses.dataclass(frozen=True)
+class ToySummary(Result):
+    means: np.ndarray  # (n_points,)
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+
+def compute_sample(ctx: TaskContext) -> ToySample:
+    p = ctx.params
+    values = ctx.rng().normal(size=p.n) * p.scale + p.phi * p.sigma
+    return ToySample(values=values, phi=p.phi, sigma=p.sigma)
+
+
+def compute_square(ctx: TaskContext) -> ToySample:
+    delay = float(os.environ.get("FORCESPACE_TOY_DELAY", "0"))
+    report(ctx.progress, 0, 2, "squaring")
+    if delay:
+        time.sleep(delay)
+    sample = ctx.upstream["sample"]
+    report(ctx.progress, 2, 2, "done")
+    return ToySample(values=np.asarray(sample.values) ** 2, phi=sample.phi, sigma=sample.sigma)
+
+
+def compute_summary(ctx: TaskContext) -> ToySummary:
+    squares = ctx.upstream["square"]
+    means = np.array([np.mean(s.values) ** ctx.params.power for s in squares])
+    return ToySummary(means=means)
+
+
+def compute_fail(ctx: TaskContext) -> ToySample:
+    from forcespace.errors import ConvergenceError
+
+    raise ConvergenceError(f"toy failure at {ctx.point.label}")
+
+
+TOY_REGISTRY = {
+    "sample": "toy_study_stages:ToyParams",
+    "summary": "toy_study_stages:SummaryParams",
+}
+
+TOY_STAGES = (
+    Stage("sample", "sample", (), "point", compute_sample),
+    Stage("square", "sample", ("sample",), "point", compute_square),
+    Stage("summary", "summary", ("square",), "study", compute_summary),
+)
+
+# what `forcespace run` expects of a pipeline module (forcespace.study.pipeline)
+PIPELINE = TOY_STAGES
+REGISTRY = TOY_REGISTRY
