@@ -44,7 +44,7 @@ def main() -> None:
     t_fast = _best_of(lambda: neighbor_pairs(x, cell, r_cut), 20)
     t_ref = _best_of(lambda: brute_force_pairs(x, cell, r_cut), 3)
     ref = brute_force_pairs(x, cell, r_cut)
-    same = len(nl) == len(ref) and np.array_equal(nl.shift, ref.shift)
+    same = all(np.array_equal(getattr(nl, k), getattr(ref, k)) for k in ("i", "j", "shift"))
     print(
         f"N = {x.shape[0]}, L = {side:.2f}, r_cut = {r_cut:.2f}, pairs = {len(nl)}, "
         f"agree with brute force: {same}"

@@ -80,9 +80,15 @@ def test_fine_radial_bins_of_a_clustered_process_match_the_exact_g2() -> None:
     corr = pair_correlation(frames, params, n_threads=2)
     q = n_par * m * (m - 1) / (n * (n - 1))
     lo, hi = corr.r_edges[:-1], corr.r_edges[1:]
-    exact_avg = 1 - q + q * side**2 / (hi**2 - lo**2) * (
-        np.exp(-(lo**2) / (4 * s * s)) - np.exp(-(hi**2) / (4 * s * s))
-    ) / np.pi
+    exact_avg = (
+        1
+        - q
+        + q
+        * side**2
+        / (hi**2 - lo**2)
+        * (np.exp(-(lo**2) / (4 * s * s)) - np.exp(-(hi**2) / (4 * s * s)))
+        / np.pi
+    )
     sel = hi <= 0.2
     z = (corr.g2_radial[sel] - exact_avg[sel]) / corr.g2_radial_err[sel]
     assert np.abs(z).max() < 5.0 and float(np.mean(z * z)) < 2.0

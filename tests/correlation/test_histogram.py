@@ -45,7 +45,7 @@ def test_every_image_is_counted_in_a_tiny_cell() -> None:
     # Two points in a 1 x 1 cell: all images of the pair in a window of half-width 3.
     lat = np.eye(2)
     d = np.array([0.25, 0.375])
-    frame = Frame(np.array([[0.1, 0.2], [0.1, 0.2] + d]), lat)
+    frame = Frame(np.array([[0.1, 0.2], np.array([0.1, 0.2]) + d]), lat)
     params = SMALL.replace(h_max=3.0, radial_max=3.0, lobe_r_max=3.0)
     fc = count_frame(*frame_arrays(frame), params.binning(), 1)
     # images of +d and -d with every component in [-3, 3): 6 x 6 each, self-images excluded

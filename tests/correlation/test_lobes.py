@@ -28,9 +28,10 @@ def test_lobe_angles_from_exact_counts() -> None:
     lob = lobe_angles(counts, np.ones(3), edges, 1.0, 2.0, 8, 0, 0)
     assert lob.theta_1 == pytest.approx(35.0, abs=1.0)
     assert lob.theta_2 == pytest.approx(125.0, abs=1.0)
-    assert lob.smooth_profile(np.deg2rad(np.array([35.0])))[0] > lob.smooth_profile(
-        np.deg2rad(np.array([80.0]))
-    )[0]
+    assert (
+        lob.smooth_profile(np.deg2rad(np.array([35.0])))[0]
+        > lob.smooth_profile(np.deg2rad(np.array([80.0])))[0]
+    )
 
 
 def test_planted_lobes_are_recovered_within_bootstrap_errors() -> None:

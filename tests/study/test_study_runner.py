@@ -204,3 +204,21 @@ def test_local_dask_cluster_matches_serial(tmp_path) -> None:
 
 def test_state_point_label() -> None:
     assert StatePoint(0.78, 10).label == "phi0.78_sigma10"
+
+
+def test_scheduler_address_runs_and_propagates_failures(tmp_path) -> None:
+    distributed = pytest.importorskip("distributed")
+    study = make_study()
+    serial = run_study(study, TOY_STAGES, tmp_path / "serial", scheduler="serial")
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        remote = run_study(
+            study, TOY_STAGES, tmp_path / "remote", scheduler=cluster.scheduler_address
+        )
+        assert remote.scheduler == cluster.scheduler_address
+        assert_same_results(serial, remote)
+        broken = (*TOY_STAGES[:1], Stage("broken", "sample", ("sample",), "point", compute_fail))
+        with pytest.raises(ConvergenceError, match="toy failure"):
+            run_study(study, broken, tmp_path / "remote", scheduler=cluster.scheduler_address)
+    assert not list((tmp_path / "remote" / "results").glob("broken/*.h5"))

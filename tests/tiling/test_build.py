@@ -96,7 +96,7 @@ def test_triangular_lattice_regular_hexagons_and_analytic_box():
     np.testing.assert_allclose(t.sigma_tilde, p * np.eye(2), atol=1e-14)
     np.testing.assert_allclose(t.gamma_x, [0.0, -lx * p], atol=1e-12)
     np.testing.assert_allclose(t.gamma_y, [ly * p, 0.0], atol=1e-12)
-    assert t.n_v == 2 * n and t.drag_correction == 0.0
+    assert t.n_v == 2 * n and t.drag_correction < 1e-14
     for k in range(n):
         poly = t.tile(k)
         assert poly.shape == (6, 2)

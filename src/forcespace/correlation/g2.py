@@ -29,7 +29,7 @@ radial g2(|h|) on its own fine bins near 0, the SI clustering fit
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
+from collections.abc import Iterable, Sized
 from typing import Any
 
 import numpy as np
@@ -86,9 +86,7 @@ class CorrelationParams(Params):
         require_range("radial_fine_max", self.radial_fine_max, 0.0, self.radial_max, lo_open=True)
         require_range("fit_h_max", self.fit_h_max, 0.0, self.radial_max, lo_open=True)
         require_range("lobe_r_min", self.lobe_r_min, 0.0, None)
-        require_range(
-            "lobe_r_max", self.lobe_r_max, self.lobe_r_min, self.radial_max, lo_open=True
-        )
+        require_range("lobe_r_max", self.lobe_r_max, self.lobe_r_min, self.radial_max, lo_open=True)
         require_range("lobe_bins", self.lobe_bins, 4, None)
         require_range("lobe_harmonics", self.lobe_harmonics, 1, (self.lobe_bins - 1) // 2)
         require_range("n_bootstrap", self.n_bootstrap, 0, None)
@@ -244,27 +242,26 @@ def pair_correlation(
     """g2 of a sequence of height frames (objects with ``.heights`` and ``.lattice``).
 
     ``frames``: e.g. :class:`forcespace.tiling.ForceTiling` values or Monte Carlo
-    configurations; ``heights`` (N_v, 2) and ``lattice`` (2, 2, columns = the true
-    periods Gamma(a_1), Gamma(a_2)) in one force scale. ``n_threads``: numba threads
-    for the pair loop (default: numba's current setting); it does not change the
+    configurations, any iterable (a generator is consumed one frame at a time);
+    ``heights`` (N_v, 2) and ``lattice`` (2, 2, columns = the true periods
+    Gamma(a_1), Gamma(a_2)) in one force scale. ``n_threads``: numba threads for
+    the pair loop (default: numba's current setting); it does not change the
     result. ``upstream``: content keys recorded in the provenance.
     Raises :class:`DataFormatError` for a malformed frame (naming its index) and
     :class:`ParameterError` for an empty sequence.
     """
     params = CorrelationParams() if params is None else params
-    frames = list(frames)
-    if not frames:
-        raise ParameterError("frames: at least one height frame is needed")
+    total = len(frames) if isinstance(frames, Sized) else 0
     binning = params.binning()
     threads = _default_threads(n_threads)
     cell = params.bin_width**2
     counts = np.zeros((binning.nx, binning.nx), dtype=np.int64)
     g2_sum = np.zeros(counts.shape)
     g2_sq_sum = np.zeros(counts.shape)
-    n_v = np.empty(len(frames), dtype=np.int64)
-    area = np.empty(len(frames))
-    radial = np.empty((len(frames), binning.n_r), dtype=np.int64)
-    angular = np.empty((len(frames), binning.n_theta), dtype=np.int64)
+    n_v: list[int] = []
+    area: list[float] = []
+    radial: list[np.ndarray] = []
+    angular: list[np.ndarray] = []
     for f, frame in enumerate(frames):
         heights, lattice = frame_arrays(frame, f)
         fc = count_frame(heights, lattice, binning, threads)
@@ -272,11 +269,25 @@ def pair_correlation(
         g2_f = fc.counts * (float(pair_weight(fc.n_v, fc.area)) / cell)
         g2_sum += g2_f
         g2_sq_sum += g2_f * g2_f
-        n_v[f], area[f] = fc.n_v, fc.area
-        radial[f], angular[f] = fc.radial, fc.angular
-        report(progress, f + 1, len(frames), f"N_v {fc.n_v}")
+        n_v.append(fc.n_v)
+        area.append(fc.area)
+        radial.append(fc.radial)
+        angular.append(fc.angular)
+        report(progress, f + 1, max(total, f + 1), f"N_v {fc.n_v}")
+    if not n_v:
+        raise ParameterError("frames: at least one height frame is needed")
     provenance = Provenance.make("correlation", params, upstream=upstream)
-    return _conclude(params, counts, g2_sum, g2_sq_sum, n_v, area, radial, angular, provenance)
+    return _conclude(
+        params,
+        counts,
+        g2_sum,
+        g2_sq_sum,
+        np.array(n_v, dtype=np.int64),
+        np.array(area),
+        np.array(radial, dtype=np.int64),
+        np.array(angular, dtype=np.int64),
+        provenance,
+    )
 
 
 def merge(*parts: PairCorrelation) -> PairCorrelation:
@@ -292,7 +303,8 @@ def merge(*parts: PairCorrelation) -> PairCorrelation:
     ...       for _ in range(2)]
     >>> p = CorrelationParams(h_max=2.0, radial_max=2.0, lobe_r_max=2.0, n_bootstrap=0)
     >>> whole = pair_correlation(fr, p, n_threads=1)
-    >>> both = merge(pair_correlation(fr[:1], p, n_threads=1), pair_correlation(fr[1:], p, n_threads=1))
+    >>> one, two = (pair_correlation(part, p, n_threads=1) for part in (fr[:1], fr[1:]))
+    >>> both = merge(one, two)
     >>> bool(np.array_equal(whole.counts, both.counts)), both.n_frames
     (True, 2)
     """

@@ -114,43 +114,56 @@ def sample_mechanical(
 
 @dataclasses.dataclass(frozen=True)
 class PexFit:
-    """Weighted polynomial p_ex(mu) = sum_k c_k (mu - mu_0)^k with covariance."""
+    """p_ex(mu) = q(x)/A^2 with q a weighted polynomial in x = 1/A(mu), with covariance.
 
-    coef: FloatArray  # highest power first (numpy.polyval order)
+    The virial expansion p_ex = -(N B_2/A^2 + 2 N^2 B_3/A^3 + ...) makes q = p_ex A^2
+    a polynomial in the density-like x = 1/A; the fit keeps that structure.
+    """
+
+    coef: FloatArray  # highest power first (numpy.polyval order), in x = x_scale/A
     cov: FloatArray
-    mu_0: float
+    sigma: float
+    x_scale: float
     mu_lo: float
     mu_hi: float
 
+    def _x(self, mu: float | FloatArray) -> FloatArray:
+        return self.x_scale / box_area_array(mu, self.sigma)
+
     def __call__(self, mu: float | FloatArray) -> FloatArray:
-        return np.polyval(self.coef, np.asarray(mu, dtype=float) - self.mu_0)
+        area = box_area_array(mu, self.sigma)
+        return np.polyval(self.coef, self.x_scale / area) / area**2
 
     def std(self, mu: float) -> float:
         """Standard error of the fitted p_ex at ``mu``."""
-        x = (mu - self.mu_0) ** np.arange(self.coef.size - 1, -1, -1)
-        return math.sqrt(max(float(x @ self.cov @ x), 0.0))
+        area = float(box_area_array(mu, self.sigma))
+        v = (self.x_scale / area) ** np.arange(self.coef.size - 1, -1, -1)
+        return math.sqrt(max(float(v @ self.cov @ v), 0.0)) / area**2
 
 
 def fit_p_ex(samples: MechanicalSamples, degree: int = 2) -> PexFit:
-    """Weighted least-squares polynomial of degree min(degree, m - 1) through p_ex(mu_k).
+    """Weighted least squares of q = p_ex A^2 against x = 1/A, degree min(degree, m - 1).
 
     Zero errors (an ideal gas: p_ex = 0 exactly) get a tiny floor; the covariance is
     the weighted-fit one, inflated by chi^2/dof when that exceeds 1.
     """
-    mu, y, e = samples.mu, samples.p_ex, samples.p_ex_err
-    deg = int(min(degree, mu.size - 1))
+    area = box_area_array(samples.mu, samples.sigma)
+    y = samples.p_ex * area**2
+    e = samples.p_ex_err * area**2
+    deg = int(min(degree, samples.mu.size - 1))
     e = np.maximum(e, 1e-12 * max(float(np.max(np.abs(y))), 1e-12))
-    mu_0 = float(mu.mean())
-    x = mu - mu_0
-    vand = np.vander(x, deg + 1)
+    x_scale = float(area.mean())
+    vand = np.vander(x_scale / area, deg + 1)
     w = 1.0 / e
     coef, *_ = np.linalg.lstsq(vand * w[:, None], y * w, rcond=None)
     cov = np.linalg.pinv((vand * w[:, None]).T @ (vand * w[:, None]))
-    dof = mu.size - (deg + 1)
+    dof = samples.mu.size - (deg + 1)
     if dof > 0:
         chi2 = float(np.sum(((vand @ coef - y) * w) ** 2)) / dof
         cov = cov * max(chi2, 1.0)
-    return PexFit(coef, cov, mu_0, float(mu.min()), float(mu.max()))
+    return PexFit(
+        coef, cov, samples.sigma, x_scale, float(samples.mu.min()), float(samples.mu.max())
+    )
 
 
 def mechanical_mu_star(

@@ -60,9 +60,10 @@ def lagrange_gauss_reduce(matrix: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
             # swap with a sign flip to keep det > 0: (b1, b2) -> (b2, -b1)
             b1, b2 = b2, -b1
             u1, u2 = u2, -u1
-        k = round(float(b1 @ b2) / float(b1 @ b1))
-        if k == 0:
+        ratio = float(b1 @ b2) / float(b1 @ b1)
+        if abs(ratio) <= 0.5 + 1e-12:  # reduced; also ends the +-1/2 tie cycle (|b1| = |b2|)
             break
+        k = round(ratio)
         b2 = b2 - k * b1
         u2 = u2 - k * u1
     else:  # pragma: no cover - cannot happen for a non-degenerate basis

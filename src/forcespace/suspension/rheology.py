@@ -144,5 +144,4 @@ def make_snapshot(state, ev, sigma: float | None) -> Snapshot:
         contact_state=ev.contact_state[keep].astype(np.int8),
         force_contact=(ev.f_spring + ev.f_dashpot)[keep], force_repulsion=ev.f_rep[keep],
         force_lubrication=ev.f_lub[keep], drag_force=drag, drag_torque=torque,
-        provenance=Provenance(stage="suspension.snapshot"),
     )

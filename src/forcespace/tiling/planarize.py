@@ -43,8 +43,12 @@ def _cross_test(px, py, rx, ry, qx, qy, sx, sy):  # pragma: no cover - numba
 
 
 @njit(cache=True)
-def _crossings_kernel(start, vec, mid_s, red, n1, n2, brute, capacity):  # pragma: no cover
-    """Crossing pairs (a, b, t, u, k1, k2): segment a meets segment b shifted by k @ red.T."""
+def _crossings_kernel(start, vec, mid_s, mid_u, red, n1, n2, brute, capacity):  # pragma: no cover
+    """Crossing pairs (a, b, t, u, k1, k2): segment a meets segment b shifted by k @ red.T.
+
+    ``mid_s``: midpoints' reduced fractional coordinates wrapped to [0, 1) (binning);
+    ``mid_u``: the same unwrapped (images relative to the stored segments).
+    """
     n_edges = start.shape[0]
     out_ab = np.empty((capacity, 2), dtype=np.int64)
     out_tu = np.empty((capacity, 2), dtype=np.float64)
@@ -88,8 +92,8 @@ def _crossings_kernel(start, vec, mid_s, red, n1, n2, brute, capacity):  # pragm
                 b = idx if brute else order[idx]
                 if b <= a:
                     continue
-                d0 = mid_s[b, 0] - mid_s[a, 0]
-                d1 = mid_s[b, 1] - mid_s[a, 1]
+                d0 = mid_u[b, 0] - mid_u[a, 0]
+                d1 = mid_u[b, 1] - mid_u[a, 1]
                 base0 = -np.rint(d0)
                 base1 = -np.rint(d1)
                 for k0 in range(-span, span + 1):
@@ -137,8 +141,8 @@ def find_crossings(net: ForceNetwork) -> tuple[np.ndarray, np.ndarray, np.ndarra
         z = np.zeros((0, 2), dtype=np.int64)
         return z, np.zeros((0, 2)), z
     mid = start + 0.5 * vec
-    mid_s = red.fractional(mid)
-    mid_s -= np.floor(mid_s)
+    mid_u = red.fractional(mid)  # unwrapped: images are relative to the segments as stored
+    mid_s = mid_u - np.floor(mid_u)
     l_max = float(np.max(np.hypot(vec[:, 0], vec[:, 1])))
     planes = red.plane_distances
     nbin = np.floor(planes / max(l_max, 1e-300)).astype(np.int64)
@@ -148,7 +152,7 @@ def find_crossings(net: ForceNetwork) -> tuple[np.ndarray, np.ndarray, np.ndarra
     capacity = 4 * net.n_edges + 16
     while True:
         ab, tu, k, count = _crossings_kernel(
-            np.ascontiguousarray(start), np.ascontiguousarray(vec), mid_s, red_m,
+            np.ascontiguousarray(start), np.ascontiguousarray(vec), mid_s, mid_u, red_m,
             n1, n2, brute, capacity,
         )  # fmt: skip
         if count <= capacity:

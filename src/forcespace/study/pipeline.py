@@ -1,0 +1,356 @@
+"""The paper's pipeline as a graph of stages for :func:`forcespace.study.runner.run_study`.
+
+Per state point (phi, sigma)::
+
+    simulate -> tile -> correlate -> potential -> mc
+                  \\                       \\-> freeenergy
+                   \\-> (N_v, sigma_box used by mc and freeenergy)
+    simulate -> summarize (steady-state rheology of the simulation)
+
+Over the whole grid::
+
+    {freeenergy, summarize} -> calibrate (f_p*, reweighted mu*) -> rheology (flow diagram)
+
+What the pipeline decides, so that every stage sees the physical state:
+
+* the Monte Carlo and the free energy run at the state point's physical number of
+  vertices (the rounded mean N_v of its tilings) and at its tiling box
+  sigma = mean Gamma_yy (decision 7 makes this sigma_box = 15);
+* f_p* is calibrated once for the grid (decision 13): at the calibration point
+  (default: the largest phi and the largest sigma of the grid, the paper's
+  (0.80, 100)), mu* must equal the simulated mu there; every point's curve is then
+  reweighted to that f_p* (:func:`forcespace.freeenergy.curve.reweight`), so no
+  sampling is repeated.
+
+Each compute function is pure: it gets a :class:`~forcespace.study.runner.TaskContext`
+and returns a :class:`~forcespace.results.Result`; the runner writes it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import ClassVar
+
+import numpy as np
+
+from forcespace.errors import ParameterError
+from forcespace.params import Params, require_choice, require_range
+from forcespace.results import Provenance, Result
+from forcespace.study.config import STAGE_PARAMS
+from forcespace.study.runner import Stage, TaskContext
+
+# --------------------------------------------------------------------------- results
+
+
+@dataclasses.dataclass(frozen=True)
+class TilingSeries(Result):
+    """Stage-2 result of one state point: the tilings of all its snapshots."""
+
+    tilings: tuple  # tuple[ForceTiling, ...]
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+    SCHEMA_VERSION: ClassVar[int] = 1
+
+    @property
+    def mean_n_v(self) -> float:
+        """Mean number of vertices over the frames."""
+        return float(np.mean([t.n_v for t in self.tilings]))
+
+    @property
+    def mean_sigma(self) -> float:
+        """Mean Gamma_yy over the frames [force_scale] (sigma_box under decision 7)."""
+        return float(np.mean([t.sigma for t in self.tilings]))
+
+    def frame_table(self) -> dict[str, np.ndarray]:
+        """Per-frame summary columns (strain, N_v, A, P-script, N1-script, rho_v, mu, ...)."""
+        names = ("strain", "n_v", "area", "sigma", "pressure", "n1", "rho_v", "mu",
+                 "stress_ratio", "n_crossings", "drag_correction", "torque_asymmetry")  # fmt: skip
+        return {n: np.array([getattr(t, n) for t in self.tilings], dtype=float) for n in names}
+
+
+@dataclasses.dataclass(frozen=True)
+class SummaryParams(Params):
+    """How the steady state of a simulation is averaged (stage ``summarize``)."""
+
+    STAGE: ClassVar[str] = "summarize"
+
+    n_blocks: int = 10  # batch means for the errors
+    strain_min: float | None = None  # start of the average; None: the equilibration strain
+
+    def validate(self) -> None:
+        require_range("n_blocks", self.n_blocks, 2, None)
+        if self.strain_min is not None:
+            require_range("strain_min", self.strain_min, 0.0, None)
+
+
+@dataclasses.dataclass(frozen=True)
+class SimulatedRheology(Result):
+    """Steady-state averages of one simulation (time-weighted, errors by batch means).
+
+    eta_r = <sigma_xy>/<gamma_dot> (solvent included); mu = sigma_xy/P with the
+    tension-positive Cauchy stress, P = -(sigma_xx + sigma_yy)/2 (decision 5).
+    """
+
+    phi: float
+    sigma: float  # imposed [sigma0]
+    eta_r: float
+    eta_r_err: float
+    shear_rate: float  # [gamma_dot0]
+    shear_rate_err: float
+    mu: float
+    mu_err: float
+    pressure: float  # [sigma0]
+    pressure_err: float
+    n1: float  # [sigma0]
+    n1_err: float
+    frictional_fraction: float  # frictional contacts / interacting contacts
+    frictional_fraction_err: float
+    contacts_per_particle: float
+    max_overlap: float  # [a]
+    strain_span: float  # strain averaged over
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+    SCHEMA_VERSION: ClassVar[int] = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class CalibrationParams(Params):
+    """Decision 13: the f_p* of the whole grid (stage ``calibrate``)."""
+
+    STAGE: ClassVar[str] = "calibrate"
+
+    mode: str = "simulated_mu"  # "simulated_mu": mu*(point) = simulated mu; "fixed": f_p_star
+    f_p_star: float = 6.5e-4  # used when mode = "fixed" [1/force_scale^2]
+    point_phi: float | None = None  # calibration point; None: the largest phi of the grid
+    point_sigma: float | None = None  # None: the largest sigma of the grid [sigma0]
+
+    def validate(self) -> None:
+        require_choice("mode", self.mode, ("simulated_mu", "fixed"))
+        require_range("f_p_star", self.f_p_star, 0.0, None, lo_open=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class Calibration(Result):
+    """The grid's f_p* and every point's mu* at that f_p* (arrays in grid order)."""
+
+    mode: str
+    f_p_star: float
+    f_p_star_err: float
+    point_phi: float  # the calibration point (nan for mode "fixed")
+    point_sigma: float
+    target_mu: float  # simulated mu at the calibration point (nan for "fixed")
+    phi: np.ndarray  # (P,) grid order
+    sigma: np.ndarray  # (P,)
+    mu_star: np.ndarray  # (P,) primary estimator after reweighting
+    mu_star_err: np.ndarray  # (P,)
+    method: str
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+    SCHEMA_VERSION: ClassVar[int] = 1
+
+
+# ----------------------------------------------------------------- compute functions
+
+
+def compute_simulate(ctx: TaskContext) -> Result:
+    """Stage 1: simulate the state point (seed derived from the study seed and point)."""
+    from forcespace.suspension.run import simulate
+
+    params = ctx.params.replace(seed=ctx.seed % (2**31))
+    return simulate(params, progress=ctx.progress)
+
+
+def compute_summarize(ctx: TaskContext) -> Result:
+    """Steady-state averages of the simulation (batch means over the recorded window)."""
+    from forcespace.stats import block_average
+
+    traj = ctx.upstream["simulate"]
+    params: SummaryParams = ctx.params  # type: ignore[assignment]
+    rh = traj.rheology
+    start = traj.params.equilibration_strain if params.strain_min is None else params.strain_min
+    mask = rh.strain >= start
+    if mask.sum() < 2 * params.n_blocks:
+        mask = rh.strain >= 0.5 * rh.strain[-1]
+    n_blocks = max(2, min(params.n_blocks, int(mask.sum()) // 2))
+    dt = rh.dt[mask]
+
+    def weighted(values: np.ndarray) -> tuple[float, float]:
+        """Time-weighted mean of ``values`` with a batch-means error."""
+        v = values[mask] * dt / dt.mean()
+        return block_average(v, n_blocks)
+
+    sxy, sxy_e = weighted(rh.sigma_xy)
+    rate, rate_e = weighted(rh.shear_rate)
+    press, press_e = weighted(rh.pressure)
+    n1, n1_e = weighted(rh.n1)
+    eta = sxy / rate
+    eta_e = abs(eta) * math.hypot(sxy_e / sxy, rate_e / rate)
+    mu = sxy / press
+    mu_e = abs(mu) * math.hypot(sxy_e / sxy, press_e / press)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(rh.n_contacts > 0, rh.n_frictional / np.maximum(rh.n_contacts, 1), 0.0)
+    fr, fr_e = weighted(frac)
+    zc, _ = weighted(2.0 * rh.n_contacts / traj.params.n_particles)
+    point = ctx.point
+    return SimulatedRheology(
+        phi=float(point.phi) if point else float(traj.params.phi),
+        sigma=float(point.sigma) if point else float(traj.params.sigma or math.nan),
+        eta_r=float(eta), eta_r_err=float(eta_e), shear_rate=float(rate),
+        shear_rate_err=float(rate_e), mu=float(mu), mu_err=float(mu_e),
+        pressure=float(press), pressure_err=float(press_e), n1=float(n1), n1_err=float(n1_e),
+        frictional_fraction=float(fr), frictional_fraction_err=float(fr_e),
+        contacts_per_particle=float(zc), max_overlap=float(traj.max_overlap),
+        strain_span=float(rh.strain[mask][-1] - rh.strain[mask][0]),
+        provenance=Provenance.make("summarize", params, (ctx.key,)),
+    )  # fmt: skip
+
+
+def compute_tile(ctx: TaskContext) -> Result:
+    """Stage 2: one force tiling per snapshot, one force scale for the point."""
+    from forcespace.tiling.build import build_tilings
+
+    traj = ctx.upstream["simulate"]
+    tilings = build_tilings(traj.snapshots, ctx.params, progress=ctx.progress)
+    return TilingSeries(tilings=tilings, provenance=Provenance.make("tile", ctx.params))
+
+
+def compute_correlate(ctx: TaskContext) -> Result:
+    """Stage 3: g2(h) of the tiling vertices over all frames of the point."""
+    from forcespace.correlation.g2 import pair_correlation
+
+    series = ctx.upstream["tile"]
+    return pair_correlation(series.tilings, ctx.params, progress=ctx.progress)
+
+
+def compute_potential(ctx: TaskContext) -> Result:
+    """Stage 4: the effective pair potential from g2."""
+    from forcespace.potential.invert import effective_potential
+
+    return effective_potential(ctx.upstream["correlate"], ctx.params)
+
+
+def physical_box(series: TilingSeries) -> tuple[int, float]:
+    """(N_v, sigma): the point's rounded mean number of vertices and mean Gamma_yy."""
+    return max(2, round(series.mean_n_v)), series.mean_sigma
+
+
+def compute_mc(ctx: TaskContext) -> Result:
+    """Stage 5: NPT Monte Carlo of the vertex gas at the physical N_v and sigma."""
+    from forcespace.montecarlo.sample import monte_carlo
+
+    n_v, sigma = physical_box(ctx.upstream["tile"])
+    params = ctx.params.replace(n_vertices=n_v, sigma=sigma, seed=ctx.seed % (2**31))
+    return monte_carlo(ctx.upstream["potential"], params, progress=ctx.progress)
+
+
+def compute_freeenergy(ctx: TaskContext) -> Result:
+    """Stage 6: f(mu) and mu* at the physical N_v and sigma (f_p* calibrated later)."""
+    from forcespace.freeenergy.curve import free_energy
+
+    n_v, sigma = physical_box(ctx.upstream["tile"])
+    params = ctx.params.replace(n_v=n_v, sigma=sigma, seed=ctx.seed % (2**31))
+    return free_energy(ctx.upstream["potential"], params, progress=ctx.progress)
+
+
+def _calibration_index(phi: np.ndarray, sigma: np.ndarray, params: CalibrationParams) -> int:
+    want_phi = phi.max() if params.point_phi is None else params.point_phi
+    want_sigma = sigma.max() if params.point_sigma is None else params.point_sigma
+    hits = np.flatnonzero(np.isclose(phi, want_phi) & np.isclose(sigma, want_sigma))
+    if hits.size == 0:
+        raise ParameterError(
+            f"calibrate: the point (phi={want_phi}, sigma={want_sigma}) is not in the grid"
+        )
+    return int(hits[0])
+
+
+def compute_calibrate(ctx: TaskContext) -> Result:
+    """Decision 13: one f_p* for the grid, every curve reweighted to it."""
+    from forcespace.freeenergy.curve import calibrate_f_p_star, reweight
+
+    params: CalibrationParams = ctx.params  # type: ignore[assignment]
+    curves = ctx.upstream["freeenergy"]
+    sims = ctx.upstream["summarize"]
+    phi = np.array([s.phi for s in sims])
+    sigma = np.array([s.sigma for s in sims])
+    if params.mode == "fixed":
+        f, f_err, k, target = params.f_p_star, 0.0, -1, math.nan
+    else:
+        k = _calibration_index(phi, sigma, params)
+        target = sims[k].mu
+        f, f_err = calibrate_f_p_star(curves[k], target)
+    at_f = [reweight(c, f) for c in curves]
+    return Calibration(
+        mode=params.mode, f_p_star=float(f), f_p_star_err=float(f_err),
+        point_phi=float(phi[k]) if k >= 0 else math.nan,
+        point_sigma=float(sigma[k]) if k >= 0 else math.nan,
+        target_mu=float(target), phi=phi, sigma=sigma,
+        mu_star=np.array([c.mu_star for c in at_f]),
+        mu_star_err=np.array([c.mu_star_err for c in at_f]),
+        method=at_f[0].method,
+        provenance=Provenance.make("calibrate", params),
+    )  # fmt: skip
+
+
+def grid_axes(phi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(phi axis, sigma axis, index (P,) -> flat position) of a full product grid."""
+    phis = np.unique(phi)
+    sigmas = np.unique(sigma)
+    if phis.size * sigmas.size != phi.size:
+        raise ParameterError(
+            "rheology needs a full phi x sigma product grid "
+            f"({phis.size} x {sigmas.size} != {phi.size} points)"
+        )
+    flat = np.searchsorted(phis, phi) * sigmas.size + np.searchsorted(sigmas, sigma)
+    return phis, sigmas, flat
+
+
+def compute_rheology(ctx: TaskContext) -> Result:
+    """Stage 7: viscosity, DST boundary and flow diagram beside the simulations."""
+    from forcespace.rheology.diagram import flow_diagram
+
+    cal: Calibration = ctx.upstream["calibrate"]  # type: ignore[assignment]
+    sims = ctx.upstream["summarize"]
+    phis, sigmas, flat = grid_axes(cal.phi, cal.sigma)
+    shape = (phis.size, sigmas.size)
+
+    def grid(values: list[float] | np.ndarray) -> np.ndarray:
+        out = np.full(phis.size * sigmas.size, np.nan)
+        out[flat] = values
+        return out.reshape(shape)
+
+    return flow_diagram(
+        phis, sigmas, grid(cal.mu_star), grid(cal.mu_star_err), ctx.params,
+        eta_sim=grid([s.eta_r for s in sims]), eta_sim_err=grid([s.eta_r_err for s in sims]),
+        mu_sim=grid([s.mu for s in sims]), mu_sim_err=grid([s.mu_err for s in sims]),
+        frictional_fraction=grid([s.frictional_fraction for s in sims]),
+        frictional_fraction_err=grid([s.frictional_fraction_err for s in sims]),
+        progress=ctx.progress,
+    )  # fmt: skip
+
+
+# ---------------------------------------------------------------------------- graph
+
+PIPELINE: tuple[Stage, ...] = (
+    Stage("simulate", "simulate", (), "point", compute_simulate),
+    Stage("summarize", "summarize", ("simulate",), "point", compute_summarize),
+    Stage("tile", "tile", ("simulate",), "point", compute_tile),
+    Stage("correlate", "correlate", ("tile",), "point", compute_correlate),
+    Stage("potential", "potential", ("correlate",), "point", compute_potential),
+    Stage("mc", "mc", ("potential", "tile"), "point", compute_mc),
+    Stage("freeenergy", "freeenergy", ("potential", "tile"), "point", compute_freeenergy),
+    Stage("calibrate", "calibrate", ("freeenergy", "summarize"), "study", compute_calibrate),
+    Stage("rheology", "rheology", ("calibrate", "summarize"), "study", compute_rheology),
+)
+"""The whole study, in dependency order."""
+
+REGISTRY: Mapping[str, str] = MappingProxyType(
+    {
+        **STAGE_PARAMS,
+        "summarize": "forcespace.study.pipeline:SummaryParams",
+        "calibrate": "forcespace.study.pipeline:CalibrationParams",
+    }
+)
+"""Study table -> parameter class, for :func:`forcespace.study.config.load_study`."""
