@@ -120,10 +120,21 @@ def test_header_checks(tmp_path):
     with pytest.raises(DataFormatError, match="differs"):
         load_lfdem(PAR, _broken(tmp_path, "int", "# Lx 52.321", "# Lx 52.4"))
     with pytest.raises(DataFormatError, match="column 12"):
-        load_lfdem(PAR, _broken(tmp_path, "int", "#12: norm of the normal part of the contact",
-                                "#12: something else entirely, of the"))  # fmt: skip
-    with pytest.raises(DataFormatError, match="np="):
+        load_lfdem(
+            PAR,
+            _broken(
+                tmp_path,
+                "int",
+                "#12: norm of the normal part of the contact",
+                "#12: something else entirely, of the",
+            ),
+        )
+    with pytest.raises(DataFormatError, match="n_particles=500 differs"):
         load_lfdem(_broken(tmp_path, "par", "# np 500", "# np 501"), INT)
+    lines = PAR.read_text().splitlines()
+    del lines[25]
+    with pytest.raises(DataFormatError, match=r"499 particle lines, header np=500"):
+        load_lfdem(_write(tmp_path, "par_short.dat", "\n".join(lines)), INT)
     with pytest.raises(DataFormatError, match="2D"):
         load_lfdem(_broken(tmp_path, "par", "# Ly 0", "# Ly 3"), INT)
     with pytest.raises(DataFormatError, match="cannot read"):
@@ -133,7 +144,9 @@ def test_header_checks(tmp_path):
 def test_parameters_and_tables(tmp_path):
     params = read_lfdem_parameters(SAMPLE / "parameters.txt")
     assert params["kn"] == "2000r" and params["lub_max_gap"] == "0.5"
-    st = _write(tmp_path, "st_x.dat", "#1: time\n#2: strain\n#3-4: stress (xx, xy)\n1 2 3 4\n5 6 7 8\n")
+    st = _write(
+        tmp_path, "st_x.dat", "#1: time\n#2: strain\n#3-4: stress (xx, xy)\n1 2 3 4\n5 6 7 8\n"
+    )
     names, data = read_lfdem_table(st)
     assert names == ("time", "strain", "stress (xx, xy)", "stress (xx, xy)")
     assert data.shape == (2, 4)

@@ -69,6 +69,13 @@ def test_bad_study_names_key_and_range(tmp_path, text: str, needle: str) -> None
     assert "s.toml" in message  # the file is named
 
 
+def test_unknown_key_suggests_the_closest_and_hides_point_fields(tmp_path) -> None:
+    with pytest.raises(ParameterError) as info:
+        _study("[grid]\nphi=[0.5]\nsigma=[1]\n[sample]\nscal = 2.0\n", tmp_path)
+    message = str(info.value)
+    assert "unknown key sample.scal (did you mean scale?); allowed keys: n, scale" in message
+
+
 def test_summary_range_error(tmp_path) -> None:
     with pytest.raises(ParameterError, match=r"power=9.0 must lie in \[0.0, 4.0\]"):
         _study("[grid]\nphi=[0.5]\nsigma=[1]\n[summary]\npower = 9.0\n", tmp_path)

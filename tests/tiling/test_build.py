@@ -117,7 +117,7 @@ def test_reflection_flips_only_the_shear_components():
 
 
 def test_tiles_close_and_faces_match_heights():
-    """Each tile is the closed force polygon of its grain and its vertices are face heights mod the lattice."""
+    """Each tile is its grain's force polygon; its vertices are face heights mod the lattice."""
     t = build_tiling(random_frame(le_fraction=0.6), RAW)
     lat_inv = np.linalg.inv(t.lattice)
     for k in range(0, t.node_positions.shape[0], 7):
@@ -139,7 +139,7 @@ def test_sigma_box_scale_per_state_point():
     raw = build_tiling(s1, RAW)
     assert tiles[0].stress_ratio == raw.stress_ratio
     assert tiles[0].mu == pytest.approx(raw.mu, rel=1e-12)
-    assert tiles[0].area == pytest.approx(raw.area / tiles[0].force_scale**2, rel=1e-12)
+    assert tiles[0].area == pytest.approx(raw.area / tiles[0].force_scale ** 2, rel=1e-12)
     assert tiles[0].sigma * tiles[0].force_scale == pytest.approx(raw.sigma, rel=1e-12)
     lx = raw.box_size[1]
     assert raw.stress_ratio == pytest.approx(raw.sigma / (lx * 10.0 / (6 * math.pi)))

@@ -43,7 +43,7 @@ def test_balance_to_round_off():
 
 
 def test_projection_is_orthogonal_and_idempotent():
-    """f~ - f is orthogonal to every balanced flow (f~ itself), and projecting twice changes nothing."""
+    """f~ - f is orthogonal to balanced flows (f~ itself); projecting twice changes nothing."""
     net = network_from_snapshot(random_frame())
     f_t = balance_forces(net).force
     assert abs(np.sum((f_t - net.force) * f_t)) < 1e-10 * np.sum(net.force**2)

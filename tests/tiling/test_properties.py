@@ -11,9 +11,7 @@ from forcespace.tiling.network import network_from_snapshot, reflect_network_y
 from forcespace.tiling.planarize import find_crossings
 from forcespace.tiling.synthetic import random_snapshot
 
-SETTINGS = settings(
-    max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow]
-)
+SETTINGS = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @SETTINGS
@@ -27,9 +25,13 @@ SETTINGS = settings(
 def test_tiling_invariants(seed, n, le, tangential, gap):
     """Euler, balance, closure, box = virial, tiles close, each half-edge in one face."""
     snap = random_snapshot(
-        n, np.random.default_rng(seed), le_fraction=le, tangential=tangential,
-        gap_max=gap, relax_iter=60,
-    )  # fmt: skip
+        n,
+        np.random.default_rng(seed),
+        le_fraction=le,
+        tangential=tangential,
+        gap_max=gap,
+        relax_iter=60,
+    )
     t = build_tiling(snap, TilingParams(scale="fixed"))
     m, e = t.node_positions.shape[0], t.edge_tail.shape[0]
     assert m - e + t.n_v == 0
@@ -38,9 +40,7 @@ def test_tiling_invariants(seed, n, le, tangential, gap):
     # every tile closes: its closing side v_0 - v_last is one of the node's own forces
     for k in range(0, m, 5):
         poly = t.tile(k)
-        out = np.concatenate(
-            [t.edge_force[t.edge_tail == k], -t.edge_force[t.edge_head == k]]
-        )
+        out = np.concatenate([t.edge_force[t.edge_tail == k], -t.edge_force[t.edge_head == k]])
         closing = poly[0] - poly[-1]
         assert np.min(np.max(np.abs(out - closing), axis=1)) < 1e-11 * max(1.0, np.abs(out).max())
     # each face appears around >= 3 nodes, and every half-edge belongs to exactly one face
@@ -51,9 +51,10 @@ def test_tiling_invariants(seed, n, le, tangential, gap):
 @settings(max_examples=8, deadline=None)
 @given(seed=st.integers(0, 2**31), le=st.floats(0.0, 0.99))
 def test_crossings_match_brute_force(seed, le):
-    """The cell-list crossing search finds exactly the crossings of an all-pairs, all-images search."""
-    snap = random_snapshot(50, np.random.default_rng(seed), le_fraction=le, gap_max=1.2,
-                           relax_iter=30)  # fmt: skip
+    """The cell-list crossing search finds exactly what an all-pairs, all-images search finds."""
+    snap = random_snapshot(
+        50, np.random.default_rng(seed), le_fraction=le, gap_max=1.2, relax_iter=30
+    )
     net = reflect_network_y(network_from_snapshot(snap))
     ab, tu, image = find_crossings(net)
     p, r, c = net.positions[net.tail], net.branch, net.cell.matrix

@@ -134,6 +134,15 @@ class PexFit:
         area = box_area_array(mu, self.sigma)
         return np.polyval(self.coef, self.x_scale / area) / area**2
 
+    def epsilon(self, mu: float | FloatArray, n_v: int) -> FloatArray:
+        """eps(A) = -N int_A^inf p_ex dA' = -(N/X) Q(X/A), Q' = q, Q(0) = 0 (X = x_scale).
+
+        Integrates from the ideal gas (A -> inf), i.e. extrapolates the virial form
+        of q to x = 0 below the smallest node density.
+        """
+        anti = np.polyint(self.coef)
+        return -n_v / self.x_scale * np.polyval(anti, self._x(mu))
+
     def std(self, mu: float) -> float:
         """Standard error of the fitted p_ex at ``mu``."""
         area = float(box_area_array(mu, self.sigma))

@@ -160,9 +160,7 @@ def _parse(path: Path) -> tuple[LfdemHeader, list[_Block], int]:
     for block in blocks:
         missing = [k for k in _FRAME_KEYS if k not in block.values]
         if missing:
-            raise DataFormatError(
-                f"{path}:{block.line}: frame header lacks '# {missing[0]} : ...'"
-            )
+            raise DataFormatError(f"{path}:{block.line}: frame header lacks '# {missing[0]} : ...'")
     return header, blocks, len(legend)
 
 
@@ -205,9 +203,7 @@ def _check_legend(header: LfdemHeader, expected: dict[int, str], n_min: int) -> 
 def _table(path: str, block: _Block, n_min: int) -> np.ndarray:
     for row, lineno in zip(block.rows, block.lines):
         if len(row) < n_min:
-            raise DataFormatError(
-                f"{path}:{lineno}: {len(row)} columns, expected at least {n_min}"
-            )
+            raise DataFormatError(f"{path}:{lineno}: {len(row)} columns, expected at least {n_min}")
     try:
         return np.array([row[:n_min] for row in block.rows], dtype=np.float64).reshape(-1, n_min)
     except ValueError:

@@ -31,6 +31,7 @@ table is an error.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import importlib
 import itertools
 import math
@@ -232,6 +233,15 @@ def _build_params(
     cls: type[Params], table: str, raw: Mapping[str, Any], grid: tuple[StatePoint, ...]
 ) -> Params:
     """Base parameters of one table, validated at every state point if they take one."""
+    settable = {f.name for f in dataclasses.fields(cls) if f.init}
+    if _takes_point(cls):
+        settable -= set(POINT_FIELDS)
+    unknown = sorted(set(raw) - settable - set(POINT_FIELDS))
+    if unknown:
+        close = difflib.get_close_matches(unknown[0], sorted(settable), n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        allowed = ", ".join(sorted(settable))
+        raise ParameterError(f"unknown key {table}.{unknown[0]}{hint}; allowed keys: {allowed}")
     if not _takes_point(cls):
         return cls.from_mapping(raw, context=f"{table}.")
     fixed = sorted(set(raw) & set(POINT_FIELDS))

@@ -155,11 +155,21 @@ class Calibration(Result):
 # ----------------------------------------------------------------- compute functions
 
 
+def task_seed(ctx: TaskContext) -> int:
+    """The stage's seed: the task's derived seed mixed with the table's own ``seed``.
+
+    The derived seed makes every state point independent (and stable when points are
+    added); the table's ``seed`` still lets a user draw a different realization.
+    """
+    own = int(getattr(ctx.params, "seed", 0))
+    return int(np.random.SeedSequence([ctx.seed, own]).generate_state(1)[0] % (2**31))
+
+
 def compute_simulate(ctx: TaskContext) -> Result:
     """Stage 1: simulate the state point (seed derived from the study seed and point)."""
     from forcespace.suspension.run import simulate
 
-    params = ctx.params.replace(seed=ctx.seed % (2**31))
+    params = ctx.params.replace(seed=task_seed(ctx))
     return simulate(params, progress=ctx.progress)
 
 
@@ -242,7 +252,7 @@ def compute_mc(ctx: TaskContext) -> Result:
     from forcespace.montecarlo.sample import monte_carlo
 
     n_v, sigma = physical_box(ctx.upstream["tile"])
-    params = ctx.params.replace(n_vertices=n_v, sigma=sigma, seed=ctx.seed % (2**31))
+    params = ctx.params.replace(n_vertices=n_v, sigma=sigma, seed=task_seed(ctx))
     return monte_carlo(ctx.upstream["potential"], params, progress=ctx.progress)
 
 
@@ -251,7 +261,7 @@ def compute_freeenergy(ctx: TaskContext) -> Result:
     from forcespace.freeenergy.curve import free_energy
 
     n_v, sigma = physical_box(ctx.upstream["tile"])
-    params = ctx.params.replace(n_v=n_v, sigma=sigma, seed=ctx.seed % (2**31))
+    params = ctx.params.replace(n_v=n_v, sigma=sigma, seed=task_seed(ctx))
     return free_energy(ctx.upstream["potential"], params, progress=ctx.progress)
 
 

@@ -72,9 +72,7 @@ class ForceNetwork:
     def branch(self) -> np.ndarray:
         """(E, 2) r_e = x_head + n_e @ M.T - x_tail [a]."""
         return (
-            self.positions[self.head]
-            + self.shift @ self.cell.matrix.T
-            - self.positions[self.tail]
+            self.positions[self.head] + self.shift @ self.cell.matrix.T - self.positions[self.tail]
         )
 
     def net_force(self, force: np.ndarray | None = None) -> np.ndarray:
@@ -86,7 +84,7 @@ class ForceNetwork:
         return out
 
     def virial(self, force: np.ndarray | None = None) -> np.ndarray:
-        """(2, 2) sigma~ = (1/|a1 x a2|) sum_e r_e (x) f_e, compression-positive (METHODS.md 1.5)."""
+        """(2, 2) sigma~ = (1/|a1 x a2|) sum_e r_e (x) f_e, compression-positive (METHODS 1.5)."""
         f = self.force if force is None else force
         return (self.branch.T @ f) / self.cell.area
 

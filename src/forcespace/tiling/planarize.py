@@ -110,9 +110,15 @@ def _crossings_kernel(start, vec, mid_s, mid_u, red, n1, n2, brute, capacity):  
                         if mx * mx + my * my > reach * reach:
                             continue
                         t, u = _cross_test(
-                            start[a, 0], start[a, 1], vec[a, 0], vec[a, 1],
-                            qx, qy, vec[b, 0], vec[b, 1],
-                        )  # fmt: skip
+                            start[a, 0],
+                            start[a, 1],
+                            vec[a, 0],
+                            vec[a, 1],
+                            qx,
+                            qy,
+                            vec[b, 0],
+                            vec[b, 1],
+                        )
                         if t < 0.0:
                             continue
                         if count < capacity:
@@ -152,9 +158,16 @@ def find_crossings(net: ForceNetwork) -> tuple[np.ndarray, np.ndarray, np.ndarra
     capacity = 4 * net.n_edges + 16
     while True:
         ab, tu, k, count = _crossings_kernel(
-            np.ascontiguousarray(start), np.ascontiguousarray(vec), mid_s, mid_u, red_m,
-            n1, n2, brute, capacity,
-        )  # fmt: skip
+            np.ascontiguousarray(start),
+            np.ascontiguousarray(vec),
+            mid_s,
+            mid_u,
+            red_m,
+            n1,
+            n2,
+            brute,
+            capacity,
+        )
         if count <= capacity:
             break
         capacity = count
@@ -182,9 +195,7 @@ def planarize(net: ForceNetwork) -> tuple[ForceNetwork, int]:
     # events along edges: (edge, parameter, node, image of the node in the edge's frame)
     e_all = np.arange(net.n_edges, dtype=np.int64)
     ev_edge = np.concatenate([e_all, e_all, ab[:, 0], ab[:, 1]])
-    ev_par = np.concatenate(
-        [np.zeros(net.n_edges), np.ones(net.n_edges), tu[:, 0], tu[:, 1]]
-    )
+    ev_par = np.concatenate([np.zeros(net.n_edges), np.ones(net.n_edges), tu[:, 0], tu[:, 1]])
     ev_node = np.concatenate([net.tail, net.head, node_x, node_x])
     ev_img = np.concatenate([np.zeros_like(net.shift), net.shift, s_x, s_x - image])
     order = np.lexsort((ev_par, ev_edge))

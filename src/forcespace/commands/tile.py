@@ -1,0 +1,132 @@
+"""``forcespace tile``: stage 2 on a stored trajectory or on LF_DEM output.
+
+    forcespace tile TRAJECTORY.h5 -o tilings/
+    forcespace tile --lfdem par_X.dat int_X.dat -o tilings/
+
+A thin layer over :func:`forcespace.tiling.build.build_tilings` (one force scale per
+state point, decision 7). Writes one result file per frame (``frame_0000.h5``...),
+``summary.csv`` (one row per frame) and ``statepoints.csv`` (one row per state
+point: means and standard errors over its frames), and prints a one-line summary.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from forcespace.errors import DataFormatError
+
+NAME = "tile"
+HELP = "force tilings of a trajectory or of LF_DEM par_/int_ files"
+
+FRAME_COLUMNS = (
+    "strain",
+    "imposed_sigma",
+    "n_particles",
+    "n_v",
+    "force_scale",
+    "sigma",
+    "pressure",
+    "n1",
+    "area",
+    "rho_v",
+    "mu",
+    "stress_ratio",
+    "n_crossings",
+    "n_dropped_components",
+    "mean_degree",
+    "drag_correction",
+    "torque_asymmetry",
+    "period_error",
+)
+MEAN_COLUMNS = ("n_v", "sigma", "pressure", "n1", "area", "rho_v", "mu", "stress_ratio")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``forcespace tile``."""
+    parser.add_argument("trajectory", nargs="?", type=Path, help="a stored Trajectory (.h5)")
+    parser.add_argument(
+        "--lfdem", nargs=2, type=Path, metavar=("PAR", "INT"), help="LF_DEM par_ and int_ files"
+    )
+    parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    parser.add_argument("--sigma-box", type=float, default=15.0, help="mean Gamma_yy (15)")
+    parser.add_argument(
+        "--scale",
+        choices=("sigma_box", "imposed_stress", "fixed"),
+        default="sigma_box",
+        help="force scale of the heights (decision 7: sigma_box)",
+    )
+    parser.add_argument("--min-force", type=float, default=0.0, help="edge threshold [F0]")
+    parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+
+def _snapshots(args: argparse.Namespace) -> tuple[tuple, str]:
+    if (args.trajectory is None) == (args.lfdem is None):
+        raise DataFormatError("give either a trajectory file or --lfdem PAR INT")
+    if args.lfdem is not None:
+        from forcespace.io.lfdem import load_lfdem
+
+        run = load_lfdem(*args.lfdem)
+        return run.snapshots, f", {sum(run.n_repaired)} contact signs repaired"
+    from forcespace.suspension.run import Trajectory
+
+    return Trajectory.load(args.trajectory).snapshots, ""
+
+
+def _write_csv(path: Path, header: tuple[str, ...], rows: list[list[object]]) -> None:
+    tmp = path.with_suffix(".csv.tmp")
+    with tmp.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows(rows)
+    tmp.replace(path)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build, save and summarize the tilings."""
+    from forcespace.progress import tqdm_progress
+    from forcespace.tiling.build import TilingParams, build_tilings
+
+    snaps, note = _snapshots(args)
+    if not snaps:
+        raise DataFormatError("no snapshot to tile")
+    params = TilingParams(scale=args.scale, sigma_box=args.sigma_box, min_force=args.min_force)
+    progress, close = (None, lambda: None) if args.no_progress else tqdm_progress("tile")
+    try:
+        tilings = build_tilings(snaps, params, progress)
+    finally:
+        close()
+    out: Path = args.output
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for k, t in enumerate(tilings):
+        t.save(out / f"frame_{k:04d}.h5")
+        rows.append([getattr(t, c) for c in FRAME_COLUMNS])
+    _write_csv(
+        out / "summary.csv", ("frame", *FRAME_COLUMNS), [[k, *r] for k, r in enumerate(rows)]
+    )
+    groups: dict[tuple[int, float], list] = {}
+    for t in tilings:
+        groups.setdefault((t.n_particles, t.imposed_sigma), []).append(t)
+    point_rows = []
+    for (n, sig), ts in groups.items():
+        row: list[object] = [n, sig, len(ts), ts[0].force_scale]
+        for c in MEAN_COLUMNS:
+            v = np.array([getattr(t, c) for t in ts], dtype=float)
+            err = float(np.std(v, ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
+            row += [float(np.mean(v)), err]
+        point_rows.append(row)
+    header = ("n_particles", "imposed_sigma", "n_frames", "force_scale")
+    header += tuple(x for c in MEAN_COLUMNS for x in (c, f"{c}_err"))
+    _write_csv(out / "statepoints.csv", header, point_rows)
+    mu = np.mean([t.mu for t in tilings])
+    nv = np.mean([t.n_v for t in tilings])
+    print(
+        f"tiled {len(tilings)} frames into {out}: mean N_v {nv:.1f}, mean mu {mu:.4f}, "
+        f"{sum(t.n_crossings for t in tilings)} crossings{note}"
+    )
+    return 0

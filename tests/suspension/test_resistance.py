@@ -1,0 +1,80 @@
+"""The resistance matrix: symmetric positive definite, solved alike by every back-end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from forcespace.suspension import kernels
+from forcespace.suspension.resistance import (
+    CholeskySolver,
+    Pattern,
+    assemble,
+    cholmod_available,
+    resolve_solver,
+)
+from forcespace.suspension.step import Engine, advance
+
+from .conftest import make_state
+
+BACKENDS = ["qdldl", "splu"] + (["cholmod"] if cholmod_available() else [])
+
+
+def _matrix(state, m):
+    pat = Pattern(state.radii.shape[0], state.pair_i, state.pair_j)
+    out = kernels.pair_terms(
+        state.positions, state.radii, state.pair_i, state.pair_j, state.shift,
+        state.cell_matrix, state.xi_t, state.contact_state, m.kn, m.kt, m.mu_f, m.t_c,
+        m.delta, m.gap_max, m.debye, m.tangential,
+    )
+    data = assemble(
+        state.radii, state.pair_i, state.pair_j, out[0], out[4], out[3], pat.diag_slot,
+        pat.pair_slot, pat.nnz,
+    )
+    return pat, data
+
+
+def _contact_state():
+    state, m, _ = make_state(n=40, phi=0.75, seed=5)
+    eng = Engine(m, "qdldl")
+    for _ in range(150):  # let contacts form
+        state = advance(state, eng.evaluate(state), m)
+    return state, m
+
+
+def test_matrix_is_symmetric_positive_definite():
+    state, m = _contact_state()
+    pat, data = _matrix(state, m)
+    full = pat.full(data).toarray()
+    assert np.abs(full - full.T).max() == 0.0
+    eig = np.linalg.eigvalsh(full)
+    assert eig.min() > 0.0
+    # the pair terms are present: the matrix is not just the Stokes drag
+    assert eig.max() > 10.0 * state.radii.max() ** 3
+
+
+def test_upper_triangle_permutation_matches_lower():
+    state, m = _contact_state()
+    pat, data = _matrix(state, m)
+    low = pat.lower(data).toarray()
+    up = pat.upper(data).toarray()
+    assert np.array_equal(up, low.T)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_backends_solve_to_precision(backend):
+    state, m = _contact_state()
+    pat, data = _matrix(state, m)
+    full = pat.full(data)
+    b = np.random.default_rng(0).normal(size=(full.shape[0], 2))
+    solver = CholeskySolver(pat, backend)
+    for scale in (1.0, 2.0):  # refactorization with the same symbolic analysis
+        solver.factor(data * scale)
+        x = solver.solve(b)
+        res = np.abs(full @ x * scale - b).max() / np.abs(b).max()
+        assert res < 1e-10
+
+
+def test_resolve_solver():
+    assert resolve_solver("auto") in ("cholmod", "qdldl")
+    assert resolve_solver("qdldl") == "qdldl"

@@ -1,0 +1,102 @@
+"""One step: analytic limits (isolated sphere, squeeze pair), stress control, balance."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from forcespace.suspension.params import SuspensionParams
+from forcespace.suspension.rheology import make_snapshot
+from forcespace.suspension.step import Engine, Model, advance, initial_state
+from forcespace.units import SIGMA0
+
+
+def _two(gap_x, box=40.0, **kw):
+    p = SuspensionParams(n_particles=2, phi=0.1, **kw)
+    m = Model.from_params(p)
+    x = np.array([[-0.5 * gap_x, 0.3], [0.5 * gap_x, 0.3]])
+    r = np.array([1.0, 1.0])
+    return initial_state(x, r, (box, box), m), m
+
+
+def test_isolated_sphere_moves_with_the_flow():
+    """Far apart: U = U_inf(y) = (rate y, 0), Omega = -rate/2, no force; eta_r = 1."""
+    state, m = _two(20.0, sigma=10.0)
+    assert state.pair_i.size == 0
+    ev = Engine(m, "qdldl").evaluate(state)
+    assert ev.shear_rate == pytest.approx(10.0, rel=1e-12)  # solvent only: eta_r = 1
+    u = ev.velocity.reshape(2, 3)
+    assert np.allclose(u[:, 0], ev.shear_rate * state.positions[:, 1], rtol=1e-12)
+    assert np.allclose(u[:, 1], 0.0, atol=1e-12)
+    assert np.allclose(u[:, 2], -0.5 * ev.shear_rate, rtol=1e-12)
+    snap = make_snapshot(state, ev, 10.0)
+    assert np.abs(snap.drag_force).max() < 1e-12 and np.abs(snap.drag_torque).max() < 1e-12
+
+
+def test_two_spheres_pushed_together_follow_reynolds():
+    """Force F pushing two unit disks together: approach speed F/(1/2 + 1/(4(xi+delta)))."""
+    from forcespace.suspension import kernels
+
+    for xi in (0.005, 0.05, 0.2):
+        state, m = _two(2.0 + xi, shear_rate=1.0)
+        eng = Engine(m, "qdldl")
+        eng.evaluate(state)  # factor R at this geometry
+        f = 0.37
+        rhs = np.zeros(6)
+        rhs[0], rhs[3] = f, -f  # push 1 along +x, 2 along -x
+        u = eng.solver.solve(rhs)
+        approach = u[0] - u[3]
+        expected = f / (0.5 + 1.0 / (4.0 * (xi + m.delta)))
+        assert approach == pytest.approx(expected, rel=1e-10)
+        # and the lubrication force on the pair matches the same law
+        terms = kernels.pair_terms(
+            state.positions, state.radii, state.pair_i, state.pair_j, state.shift,
+            state.cell_matrix, state.xi_t, state.contact_state, m.kn, m.kt, m.mu_f, m.t_c,
+            m.delta, m.gap_max, m.debye, m.tangential,
+        )
+        assert terms[4][0, 0] == pytest.approx(0.25 / (xi + m.delta), rel=1e-12)
+
+
+def test_stress_control_residual_and_balance(dense_state):
+    """sigma_xy = target and R U = F to solver precision at every step; snapshot balance."""
+    state, m, p = dense_state
+    eng = Engine(m, "qdldl")
+    worst_err = worst_res = 0.0
+    for _ in range(200):
+        ev = eng.evaluate(state, check_residual=True)
+        total = sum(v[1] for v in ev.stress.values())
+        worst_err = max(worst_err, abs(total - m.sigma_code) / m.sigma_code)
+        worst_res = max(worst_res, ev.residual)
+        state = advance(state, ev, m)
+    assert worst_err < 1e-12
+    assert worst_res < 1e-10
+    assert (ev.contact_state != 0).sum() > 0  # contacts did form
+    snap = make_snapshot(state, ev, p.sigma)
+    net = snap.drag_force.copy()
+    np.add.at(net, snap.pair_i, -snap.pair_force)
+    np.add.at(net, snap.pair_j, snap.pair_force)
+    scale = np.abs(snap.pair_force).max()
+    assert np.abs(net).max() < 1e-9 * scale
+    # snapshot geometry: branch vectors from positions + shifts reproduce the gaps
+    dist = np.linalg.norm(snap.branch_vectors, axis=1)
+    xi = 2 * dist / (snap.radii[snap.pair_i] + snap.radii[snap.pair_j]) - 2
+    assert np.allclose(xi, snap.gap, atol=1e-10)
+    assert np.all(snap.positions[:, 1] >= -snap.box_size[1] / 2 - 1e-12)
+    assert np.all(snap.positions[:, 1] < snap.box_size[1] / 2 + 1e-12)
+
+
+def test_rate_control_is_linear_in_rate():
+    """Without contacts or repulsion at rest, the hydrodynamic stress is proportional to rate."""
+    from .conftest import make_state
+
+    s1, m1, _ = make_state(n=40, phi=0.5, seed=2, shear_rate=1.0, lambda_repulsion=1e-6)
+    s2, m2, _ = make_state(n=40, phi=0.5, seed=2, shear_rate=3.0, lambda_repulsion=1e-6)
+    e1 = Engine(m1, "qdldl").evaluate(s1)
+    e2 = Engine(m2, "qdldl").evaluate(s2)
+    h1 = e1.stress["lubrication"][1] + e1.stress["solvent"][1]
+    h2 = e2.stress["lubrication"][1] + e2.stress["solvent"][1]
+    assert h2 == pytest.approx(3.0 * h1, rel=1e-9)
+    assert h1 > 1.0 / (6 * math.pi)  # lubrication adds to the solvent viscosity
+    assert SIGMA0 == pytest.approx(1 / (6 * math.pi))
