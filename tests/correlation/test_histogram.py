@@ -117,3 +117,11 @@ def test_malformed_frames_raise_naming_the_frame(heights, lattice, match) -> Non
         frame_arrays(Frame(heights, lattice), 7)
     with pytest.raises(DataFormatError, match="frame 7"):
         frame_arrays(object(), 7)
+
+
+def test_counts_are_exactly_centrosymmetric() -> None:
+    # ordered pairs: every +dh has its -dh, so g2(h) = g2(-h) bin by bin
+    frame = ideal_gas(np.random.default_rng(5), 400, TILTED)
+    fc = count_frame(*frame_arrays(frame), SMALL.binning(), 2)
+    np.testing.assert_array_equal(fc.counts, fc.counts[::-1, ::-1])
+    assert np.all(fc.radial % 2 == 0) and np.all(fc.angular % 2 == 0)

@@ -32,9 +32,9 @@ def test_closed_form_slope_is_the_derivative() -> None:
     ln_s = np.linspace(-4, 5, 50)
     h = 1e-5
     for phi in (0.6, 0.78):
-        fd = (
-            np.log(WC.eta_r(phi, np.exp(ln_s + h))) - np.log(WC.eta_r(phi, np.exp(ln_s - h)))
-        ) / (2 * h)
+        fd = (np.log(WC.eta_r(phi, np.exp(ln_s + h))) - np.log(WC.eta_r(phi, np.exp(ln_s - h)))) / (
+            2 * h
+        )
         np.testing.assert_allclose(WC.slope(phi, np.exp(ln_s)), fd, rtol=1e-6, atol=1e-9)
 
 
@@ -68,7 +68,7 @@ def _synthetic(rel_noise: float, seed: int = 0) -> tuple[np.ndarray, ...]:
 
 
 def test_fit_recovers_parameters_from_noisy_viscosities() -> None:
-    phi, sigma, eta, err, frac = _synthetic(0.02)
+    phi, sigma, eta, err, _frac = _synthetic(0.02)
     fit = fit_wyart_cates(phi, sigma, eta, err)
     for name in ("phi_j0", "phi_jmu", "sigma_star", "beta", "alpha_s"):
         true, got, sd = getattr(WC, name), getattr(fit.model, name), fit.errors[name]

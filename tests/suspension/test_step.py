@@ -40,7 +40,7 @@ def test_two_spheres_pushed_together_follow_reynolds():
     from forcespace.suspension import kernels
 
     for xi in (0.005, 0.05, 0.2):
-        state, m = _two(2.0 + xi, shear_rate=1.0)
+        state, m = _two(2.0 + xi, control="rate", shear_rate=1.0)
         eng = Engine(m, "qdldl")
         eng.evaluate(state)  # factor R at this geometry
         f = 0.37
@@ -69,11 +69,11 @@ def test_stress_control_residual_and_balance(dense_state):
         total = sum(v[1] for v in ev.stress.values())
         worst_err = max(worst_err, abs(total - m.sigma_code) / m.sigma_code)
         worst_res = max(worst_res, ev.residual)
-        state = advance(state, ev, m)
+        before, state = state, advance(state, ev, m)
     assert worst_err < 1e-12
     assert worst_res < 1e-10
     assert (ev.contact_state != 0).sum() > 0  # contacts did form
-    snap = make_snapshot(state, ev, p.sigma)
+    snap = make_snapshot(before, ev, p.sigma)
     net = snap.drag_force.copy()
     np.add.at(net, snap.pair_i, -snap.pair_force)
     np.add.at(net, snap.pair_j, snap.pair_force)
@@ -91,8 +91,8 @@ def test_rate_control_is_linear_in_rate():
     """Without contacts or repulsion at rest, the hydrodynamic stress is proportional to rate."""
     from .conftest import make_state
 
-    s1, m1, _ = make_state(n=40, phi=0.5, seed=2, shear_rate=1.0, lambda_repulsion=1e-6)
-    s2, m2, _ = make_state(n=40, phi=0.5, seed=2, shear_rate=3.0, lambda_repulsion=1e-6)
+    s1, m1, _ = make_state(n=40, phi=0.5, seed=2, control="rate", shear_rate=1.0, lambda_repulsion=1e-6)
+    s2, m2, _ = make_state(n=40, phi=0.5, seed=2, control="rate", shear_rate=3.0, lambda_repulsion=1e-6)
     e1 = Engine(m1, "qdldl").evaluate(s1)
     e2 = Engine(m2, "qdldl").evaluate(s2)
     h1 = e1.stress["lubrication"][1] + e1.stress["solvent"][1]

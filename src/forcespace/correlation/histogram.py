@@ -27,8 +27,10 @@ basis. For a pair, ds = s_j - s_i is wrapped to [-1/2, 1/2)^2; image n contribut
 dh = M (ds + n). Because |s_k(dh)| <= |dh| |row_k(M^-1)|, only the integers n_k
 with |ds_k + n_k| <= e_k can reach the window, where e_k bounds |s_k| over the
 window and the disc of radius r_max; in the usual case (window inside the cell)
-that is exactly one image. Unordered pairs i < j are visited once and binned as
-both +dh and -dh, so ``counts`` holds ordered pairs. The loop over i is split
+that is exactly one image, and vertices sorted by s_1 let the loop skip the pairs
+with |ds_1| > e_1 altogether. Unordered pairs i < j are visited once and binned
+as both +dh (bin (k, l)) and -dh (the mirror bin (nx-1-k, nx-1-l)), so ``counts``
+holds ordered pairs and is exactly centrosymmetric, g2(h) = g2(-h). The loop over i is split
 round-robin over ``n_threads`` numba threads, each with its own histograms.
 """
 
@@ -261,16 +263,14 @@ def _count_kernel(
                             f1 = d1 + k1
                             hx = m00 * f0 + m01 * f1
                             hy = m10 * f0 + m11 * f1
-                            if -h_max <= hx <= h_max and -h_max <= hy <= h_max:
-                                # arguments are >= 0 here, so int() is floor()
-                                bx = int((hx + h_max) * inv_dx)
-                                by = int((hy + h_max) * inv_dx)
-                                if bx < nx and by < nx:
-                                    h2[t, bx, by] += 1
-                                bx = int((h_max - hx) * inv_dx)
-                                by = int((h_max - hy) * inv_dx)
-                                if bx < nx and by < nx:
-                                    h2[t, bx, by] += 1
+                            ux = (hx + h_max) * inv_dx
+                            uy = (hy + h_max) * inv_dx
+                            if 0.0 <= ux < nx and 0.0 <= uy < nx:
+                                # ux, uy >= 0, so int() is floor(); -dh goes to the mirror bin
+                                bx = int(ux)
+                                by = int(uy)
+                                h2[t, bx, by] += 1
+                                h2[t, nx - 1 - bx, nx - 1 - by] += 1
                             r2 = hx * hx + hy * hy
                             if r2 < r_max2:
                                 r = np.sqrt(r2)

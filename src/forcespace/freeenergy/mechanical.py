@@ -143,6 +143,13 @@ class PexFit:
         anti = np.polyint(self.coef)
         return -n_v / self.x_scale * np.polyval(anti, self._x(mu))
 
+    def epsilon_std(self, mu: float, n_v: int) -> float:
+        """Standard error of :meth:`epsilon` at ``mu`` (fit covariance only)."""
+        x = float(self._x(mu))
+        deg = self.coef.size - 1
+        v = np.array([x ** (deg - k + 1) / (deg - k + 1) for k in range(deg + 1)])
+        return n_v / self.x_scale * math.sqrt(max(float(v @ self.cov @ v), 0.0))
+
     def std(self, mu: float) -> float:
         """Standard error of the fitted p_ex at ``mu``."""
         area = float(box_area_array(mu, self.sigma))

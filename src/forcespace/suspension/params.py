@@ -57,16 +57,17 @@ def automatic_kn(sigma: float) -> float:
 class SuspensionParams(Params):
     """Everything that defines a stage-1 run (a frozen value; see METHODS.md section 2).
 
-    Exactly one of ``sigma`` (stress control, the paper's protocol) and ``shear_rate``
-    (rate control) is set.
+    ``control = "stress"`` (the paper's protocol) imposes ``sigma``; ``control = "rate"``
+    imposes ``shear_rate`` (then ``sigma`` only sets the automatic k_n).
     """
 
     STAGE: ClassVar[str] = "suspension"
 
     n_particles: int = 500  # N, bidisperse 1 : 1.4 radii, equal total area per species
     phi: float = 0.78  # area fraction sum(pi a_i^2)/(L_x L_y), in (0, 0.9)
-    sigma: float | None = 10.0  # imposed shear stress [sigma0]; None for rate control
-    shear_rate: float | None = None  # imposed shear rate [gamma_dot0]; None for stress control
+    control: Literal["stress", "rate"] = "stress"
+    sigma: float = 10.0  # imposed shear stress [sigma0] (stress control; k_n scale)
+    shear_rate: float = 1.0  # imposed shear rate [gamma_dot0] (rate control only)
     mu_f: float = 1.0  # Coulomb friction coefficient (static = dynamic)
     lambda_repulsion: float = 0.02  # Debye length of the repulsion [a]
     kn: float | None = None  # normal contact stiffness [F0/a]; None: automatic_kn(sigma)
@@ -94,12 +95,9 @@ class SuspensionParams(Params):
         if self.n_particles < 2:
             raise ParameterError(f"n_particles={self.n_particles} must be at least 2")
         require_range("phi", self.phi, 0.0, 0.9, lo_open=True, hi_open=True)
-        if (self.sigma is None) == (self.shear_rate is None):
-            raise ParameterError("give exactly one of sigma (stress control) and shear_rate")
-        if self.sigma is not None:
-            require_positive("sigma", self.sigma)
-        if self.shear_rate is not None:
-            require_positive("shear_rate", self.shear_rate)
+        require_choice("control", self.control, ("stress", "rate"))
+        require_positive("sigma", self.sigma)
+        require_positive("shear_rate", self.shear_rate)
         require_range("mu_f", self.mu_f, 0.0, None)
         require_positive("lambda_repulsion", self.lambda_repulsion)
         if self.kn is not None:
@@ -125,13 +123,13 @@ class SuspensionParams(Params):
     @property
     def stress_controlled(self) -> bool:
         """True when the shear stress is imposed."""
-        return self.sigma is not None
+        return self.control == "stress"
 
     def resolved_kn(self) -> float:
-        """k_n [F0/a]: the user's value, or :func:`automatic_kn` (rate control: at sigma = 10)."""
+        """k_n [F0/a]: the user's value, or :func:`automatic_kn` of ``sigma``."""
         if self.kn is not None:
             return float(self.kn)
-        return automatic_kn(self.sigma if self.sigma is not None else 10.0)
+        return automatic_kn(self.sigma)
 
     @property
     def total_strain(self) -> float:

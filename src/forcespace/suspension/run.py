@@ -119,7 +119,7 @@ def simulate(
                 f"eta_r {eta:.4g}",
             )
         if snap_due:
-            snap = make_snapshot(state, ev, params.sigma)
+            snap = make_snapshot(state, ev, params.sigma if params.stress_controlled else None)
             if ck is not None:
                 snap.save(_snapshot_path(ck, len(snaps)))
             snaps.append(snap)

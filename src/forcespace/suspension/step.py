@@ -63,8 +63,8 @@ class Model:
             gap_max=p.lub_max_gap,
             debye=p.lambda_repulsion,
             tangential=p.lubrication == "tangential",
-            sigma_code=math.nan if p.sigma is None else p.sigma * SIGMA0,
-            shear_rate=math.nan if p.shear_rate is None else float(p.shear_rate),
+            sigma_code=p.sigma * SIGMA0 if p.stress_controlled else math.nan,
+            shear_rate=math.nan if p.stress_controlled else float(p.shear_rate),
             disp_max=p.disp_max,
             skin=p.skin,
         )

@@ -1,0 +1,42 @@
+"""Study files shipped with forcespace: ``tiny``, ``demo`` and ``paper``.
+
+* ``tiny``: every stage in seconds (the end-to-end tests; not physics);
+* ``demo``: a few hundred particles on a 3 x 3 grid, about ten minutes on a 2-core
+  laptop (``forcespace demo``);
+* ``paper``: the paper's study (N = 2000, phi in {0.76, ..., 0.80}, sigma/sigma0 in
+  {1, 2, 5, 10, 20, 50, 100}, 200 snapshots per state point, N_v physical).
+
+>>> study_path("tiny").name
+'tiny.toml'
+>>> sorted(available_studies())
+['demo', 'paper', 'tiny']
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from forcespace.errors import ParameterError
+
+__all__ = ["available_studies", "study_path"]
+
+
+def available_studies() -> tuple[str, ...]:
+    """Names of the shipped study files (without ``.toml``)."""
+    root = resources.files(__name__)
+    return tuple(
+        sorted(p.name[: -len(".toml")] for p in root.iterdir() if p.name.endswith(".toml"))
+    )
+
+
+def study_path(name: str) -> Path:
+    """Path of the shipped study file ``name`` (``"tiny"``, ``"demo"`` or ``"paper"``).
+
+    Raises :class:`~forcespace.errors.ParameterError` naming the known studies.
+    """
+    names = available_studies()
+    if name not in names:
+        raise ParameterError(f"study={name!r} is not shipped; known studies: {', '.join(names)}")
+    resource = resources.files(__name__).joinpath(f"{name}.toml")
+    return Path(str(resource))

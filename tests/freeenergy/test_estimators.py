@@ -1,0 +1,159 @@
+"""The three estimators of mu*: ideal gas, agreement where the paper's is reliable, failure."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from forcespace.errors import ParameterError
+from forcespace.freeenergy.curve import (
+    FreeEnergyCurve,
+    FreeEnergyParams,
+    calibrate_f_p_star,
+    free_energy,
+    reweight,
+)
+from forcespace.freeenergy.ideal import ideal_mu_star
+from forcespace.freeenergy.mechanical import fit_p_ex
+from forcespace.freeenergy.uniform import UniformSampling, scaling_fit
+from forcespace.montecarlo.box import box_area
+from forcespace.montecarlo.energy import du_dmu, total_energy
+from forcespace.potential.analytic import gaussian_potential, zero_potential
+
+IDEAL = ideal_mu_star(6.5e-4, 15.0)
+
+
+@pytest.fixture(scope="module")
+def ideal_curve() -> FreeEnergyCurve:
+    params = FreeEnergyParams(
+        n_v=200, paper_n_v=(50, 100), paper_n_mc=(50, 50), paper_fit_n_v=(100,),
+        mechanical_mu=(0.30, 0.36, 0.42), n_sweeps=50, n_tune_sweeps=20,
+        npt_sweeps=4000, box_move_every=1, record_every=2,
+    )  # fmt: skip
+    return free_energy(zero_potential(), params)
+
+
+def test_ideal_gas_every_estimator(ideal_curve: FreeEnergyCurve) -> None:
+    est = ideal_curve.estimates()
+    assert set(est) == {"mechanical", "npt", "paper"}
+    assert est["mechanical"][0] == pytest.approx(IDEAL, abs=1e-8)
+    assert est["paper"][0] == pytest.approx(IDEAL, abs=1e-6)
+    mu, err = est["npt"]
+    assert 0 < err < 2e-3 and abs(mu - IDEAL) < 4 * err
+    assert ideal_curve.paper_min_n_eff == 50.0  # every weight is 1
+    np.testing.assert_allclose(ideal_curve.paper_f, ideal_curve.f_ideal, atol=1e-12)
+    inside = (ideal_curve.mu >= 0.30) & (ideal_curve.mu <= 0.42)  # the node range
+    assert np.all(np.isnan(ideal_curve.mechanical_f[~inside]))
+    np.testing.assert_allclose(
+        ideal_curve.mechanical_f[inside], ideal_curve.f_ideal[inside], atol=1e-6
+    )
+
+
+def test_calibration_and_reweighting(ideal_curve: FreeEnergyCurve) -> None:
+    f, _ = calibrate_f_p_star(ideal_curve, 0.33, "mechanical")
+    assert f == pytest.approx(1 / box_area(0.33, 15.0), rel=1e-10)
+    f_paper, _ = calibrate_f_p_star(ideal_curve, 0.33, "paper")
+    assert f_paper == pytest.approx(f, rel=1e-8)
+    moved = reweight(ideal_curve, f)
+    assert moved.mechanical_mu_star == pytest.approx(0.33, abs=1e-8)
+    assert moved.paper_mu_star == pytest.approx(0.33, abs=1e-6)
+    # NPT: reweighting to a nearby f' moves the mode to the ideal mu*(f')
+    f_near = 6.5e-4 * 1.03
+    near = reweight(ideal_curve, f_near)
+    assert abs(near.npt_mu_star - ideal_mu_star(f_near, 15.0)) < 4 * near.npt_mu_star_err
+    assert near.npt_n_eff < ideal_curve.npt_n_eff
+    with pytest.raises(ParameterError, match="calibrate"):
+        calibrate_f_p_star(ideal_curve, 0.2, "mechanical")
+
+
+def test_calibrated_run_reaches_target() -> None:
+    params = FreeEnergyParams(
+        n_v=40, estimators=("mechanical",), mechanical_mu=(0.3, 0.4), n_sweeps=10,
+        n_tune_sweeps=0, record_every=2, calibrate_mu=0.32,
+    )  # fmt: skip
+    curve = free_energy(zero_potential(), params)
+    assert curve.calibrated and curve.mu_star == pytest.approx(0.32, abs=1e-9)
+    assert curve.f_p_star == pytest.approx(1 / box_area(0.32, 15.0), rel=1e-9)
+
+
+def test_du_dmu_is_finite_difference_of_energy() -> None:
+    v = gaussian_potential(1.0, 2.0, 8.0, spacing=0.1)
+    s = np.random.default_rng(4).random((120, 2))
+    for mu in (0.3, 0.4):
+        h = 1e-6
+        fd = (total_energy(s, mu + h, 15.0, v) - total_energy(s, mu - h, 15.0, v)) / (2 * h)
+        assert du_dmu(s, mu, 15.0, v) == pytest.approx(fd, rel=1e-4)
+
+
+def test_estimators_agree_where_paper_is_reliable() -> None:
+    """N_v = 64, a soft Gaussian: n_eff > 40 and the three mu* agree within errors."""
+    v = gaussian_potential(0.5, 2.0, 8.0, spacing=0.1)
+    params = FreeEnergyParams(
+        n_v=64, mu_grid=tuple(np.round(np.linspace(0.27, 0.45, 7), 3)), paper_n_v=(64,),
+        paper_n_mc=(1000,), paper_fit_n_v=(64,), mechanical_mu=(0.27, 0.33, 0.39, 0.45),
+        n_sweeps=1000, n_tune_sweeps=100, npt_sweeps=10000, box_move_every=1, record_every=5,
+    )  # fmt: skip
+    curve = free_energy(v, params)
+    assert curve.paper_min_n_eff > 40
+    est = curve.estimates()
+    assert est["mechanical"][0] < IDEAL - 0.02  # a real shift from the ideal gas
+    for a in est:
+        for b in est:
+            (ma, ea), (mb, eb) = est[a], est[b]
+            assert abs(ma - mb) < 4 * np.hypot(ea, eb), (a, b, est)
+
+
+@pytest.mark.slow
+def test_paper_estimator_biased_at_large_n() -> None:
+    """N_v = 512: n_eff ~ 2 and eps_hat exceeds the TI value by tens of its own errors."""
+    n = 512
+    v = gaussian_potential(0.5, 2.0, 8.0, spacing=0.1)
+    params = FreeEnergyParams(
+        n_v=n, estimators=("paper", "mechanical"), mu_grid=(0.33, 0.39), paper_n_v=(n,),
+        paper_n_mc=(200,), paper_fit_n_v=(n,), mechanical_mu=(0.1, 0.15, 0.2, 0.27, 0.33, 0.39),
+        mechanical_degree=3, n_sweeps=400, n_tune_sweeps=100, record_every=5,
+    )  # fmt: skip
+    curve = free_energy(v, params)
+    fit = fit_p_ex(curve.mechanical, 3)
+    assert curve.paper.n_eff.max() < 10
+    for k, mu in enumerate((0.33, 0.39)):
+        ti, ti_err = float(fit.epsilon(mu, n)), fit.epsilon_std(mu, n)
+        eps, err = curve.paper.epsilon[0, k], curve.paper.epsilon_err[0, k]
+        assert eps - ti > 10 * np.hypot(err, ti_err)
+
+
+def test_scaling_fit_recovers_cubic_law() -> None:
+    mu = np.array([0.3, 0.35, 0.4])
+    sizes = np.array([128, 256, 512])
+    e_true = np.array([1e-6, 2e-6, 3e-6])
+    eps = sizes[:, None].astype(float) ** 3 * e_true[None, :]
+    sampling = UniformSampling(
+        n_v=sizes, n_mc=np.full(3, 100), mu=mu, sigma=15.0, pair_counting="once",
+        epsilon=eps, epsilon_err=0.01 * eps, n_eff=np.full((3, 3), 100.0),
+        energy_mean=eps, energy_std=eps, checkpoints=np.array([10.0]),
+        epsilon_running=eps[..., None],
+    )  # fmt: skip
+    fit = scaling_fit(sampling, (256, 512), 3000)
+    np.testing.assert_allclose(fit.e, e_true, rtol=1e-12)
+    np.testing.assert_allclose(fit.epsilon_phys, 3000**3 * e_true, rtol=1e-12)
+    np.testing.assert_allclose(fit.exponent, 3.0, rtol=1e-10)
+    with pytest.raises(ParameterError, match="paper_fit_n_v"):
+        scaling_fit(sampling, (1024,), 3000)
+
+
+def test_save_load_and_validation(ideal_curve: FreeEnergyCurve, tmp_path: Path) -> None:
+    back = FreeEnergyCurve.load(ideal_curve.save(tmp_path / "fe.h5"))
+    assert back.params == ideal_curve.params
+    assert back.estimates() == ideal_curve.estimates()
+    np.testing.assert_array_equal(back.paper.epsilon, ideal_curve.paper.epsilon)
+    np.testing.assert_array_equal(back.npt.area, ideal_curve.npt.area)
+    with pytest.raises(ParameterError, match="paper_fit_n_v"):
+        FreeEnergyParams(paper_fit_n_v=(2000,))
+    with pytest.raises(ParameterError, match="estimators"):
+        FreeEnergyParams(estimators=("magic",))
+    with pytest.raises(ParameterError, match="mu_grid"):
+        FreeEnergyParams(mu_grid=(0.4, 0.3))
+    with pytest.raises(ParameterError, match="calibrate_with"):
+        FreeEnergyParams(estimators=("npt",), calibrate_mu=0.3)
