@@ -93,3 +93,19 @@ def test_fine_radial_bins_of_a_clustered_process_match_the_exact_g2() -> None:
     z = (corr.g2_radial[sel] - exact_avg[sel]) / corr.g2_radial_err[sel]
     assert np.abs(z).max() < 5.0 and float(np.mean(z * z)) < 2.0
     assert corr.g2_radial[0] > 100.0  # a real peak at h = 0, resolved by the fine bins
+
+
+def test_bootstrap_errors_agree_with_covariance_errors_for_independent_bins() -> None:
+    rng = np.random.default_rng(7)
+    edges = CorrelationParams().binning().r_edges
+    truth = g2_model_annulus(edges[:-1], edges[1:], *PAPER)
+    err = 0.02 * truth + 0.01
+    data = truth + err * rng.standard_normal(truth.size)
+    replicas = truth + err * rng.standard_normal((120, truth.size))
+    fit = fit_clustering(edges, data, err, 0.5, resamples=replicas)
+    for boot, cov in (
+        (fit.peak_height_boot_err, fit.peak_height_err),
+        (fit.xi_hwhm_boot_err, fit.xi_hwhm_err),
+        (fit.intensity_boot_err, fit.intensity_err),
+    ):
+        assert 0.7 < boot / cov < 1.4

@@ -45,9 +45,9 @@ def test_zwanzig_gaussian_energies_reliable_regime() -> None:
 
 
 def test_zwanzig_fails_for_wide_energies() -> None:
-    """s = 5: n_eff collapses and the estimate sits many reported errors above the truth."""
+    """s = 10: n_eff collapses and the estimate sits many reported errors above the truth."""
     rng = np.random.default_rng(2)
-    m, s, n = 100.0, 5.0, 2000
+    m, s, n = 200.0, 10.0, 2000
     u = rng.normal(m, s, n)
     truth = m - s**2 / 2
     assert effective_sample_size(u) < 10

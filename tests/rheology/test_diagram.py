@@ -114,3 +114,25 @@ def test_boyer_law_option() -> None:
     fd = flow_diagram(phi, sigma, mu, params=RheologyParams(law="boyer"))
     assert np.all(np.diff(fd.eta[0]) > 0)
     assert np.isinf(fd.eta[1, 2])
+
+
+def test_bootstrap_errors_scale_with_mu_errors() -> None:
+    sigma = np.logspace(-2, 3, 16)
+    eta = WC.eta_r(PHI[:, None], sigma[None, :])
+    mu = mu_from_eta(eta)
+    runs = [
+        flow_diagram(PHI, sigma, mu, np.full(mu.shape, e), RheologyParams(mu_c=MU_C))
+        for e in (2e-5, 1e-5)
+    ]
+    full, half = runs
+    # (near mu_c the roots are hypersensitive: with errors of 2e-4 only about half of the
+    # draws keep two roots at phi >= 0.786, which dst_roots_stability reports)
+    has = np.isfinite(full.dst_roots)
+    assert has.sum() >= 4
+    assert np.all(full.dst_roots_err[has] > 0)
+    assert np.all(np.isnan(full.dst_roots_err[~has]))
+    assert 0 < full.phi_dst_err < 0.01
+    assert np.all(full.dst_roots_stability[PHI > 0.785] > 0.8)
+    # halving the errors of mu* about halves the errors of the roots (linear propagation)
+    ratio = full.dst_roots_err[has] / half.dst_roots_err[has]
+    assert np.all((ratio > 1.4) & (ratio < 2.8)), ratio

@@ -29,7 +29,7 @@ def _forces(u, n, coef, rate=0.0, ly=10.0, shift=(0, 0)):
 def test_rigid_body_motions_feel_no_lubrication(lam):
     """Translation together or rigid rotation of the pair: zero force and torque."""
     r = (1.0 + lam) * 1.1
-    a1, a2, n, coef = _pair(lam, r, 1 / 0.1, math.log(10.0))
+    _, _, n, coef = _pair(lam, r, 1 / 0.1, math.log(10.0))
     x1 = np.zeros(2)
     x2 = r * n
     rng = np.random.default_rng(0)
@@ -37,9 +37,11 @@ def test_rigid_body_motions_feel_no_lubrication(lam):
         v = rng.normal(size=2)
         w = rng.normal()
         centre = rng.normal(size=2)
+
         def rigid(x, v=v, w=w, centre=centre):
             d = x - centre
             return v + w * np.array([-d[1], d[0]])
+
         u = np.concatenate((rigid(x1), [w], rigid(x2), [w]))
         f, t, slip = _forces(u, n, coef)
         assert np.abs(f).max() < 1e-12 * np.abs(coef).max()
@@ -79,7 +81,7 @@ def test_form_reproduces_jeffrey_onishi_couplings(lam):
     a1, a2 = 1.0, lam
     r = a1 + a2
     c_l = 1.0
-    x, aa, bb, cc, c1, c2 = laws.lubrication_form(a1, a2, r, 0.0, c_l, True)
+    _, aa, bb, cc, c1, c2 = laws.lubrication_form(a1, a2, r, 0.0, c_l, True)
     # C12: torque on 1 per Omega_2, M_w1w2 = A c1 c2 + B (c2 - c1) - C
     c12_form = aa * c1 * c2 + bb * (c2 - c1) - cc
     c12_jo = (1.0 / 6.0) * r**3 * laws.g4_yc(lam) * c_l

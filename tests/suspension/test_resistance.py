@@ -23,13 +23,33 @@ BACKENDS = ["qdldl", "splu"] + (["cholmod"] if cholmod_available() else [])
 def _matrix(state, m):
     pat = Pattern(state.radii.shape[0], state.pair_i, state.pair_j)
     out = kernels.pair_terms(
-        state.positions, state.radii, state.pair_i, state.pair_j, state.shift,
-        state.cell_matrix, state.xi_t, state.contact_state, m.kn, m.kt, m.mu_f, m.t_c,
-        m.delta, m.gap_max, m.debye, m.tangential,
+        state.positions,
+        state.radii,
+        state.pair_i,
+        state.pair_j,
+        state.shift,
+        state.cell_matrix,
+        state.xi_t,
+        state.contact_state,
+        m.kn,
+        m.kt,
+        m.mu_f,
+        m.t_c,
+        m.delta,
+        m.gap_max,
+        m.debye,
+        m.tangential,
     )
     data = assemble(
-        state.radii, state.pair_i, state.pair_j, out[0], out[4], out[3], pat.diag_slot,
-        pat.pair_slot, pat.nnz,
+        state.radii,
+        state.pair_i,
+        state.pair_j,
+        out[0],
+        out[4],
+        out[3],
+        pat.diag_slot,
+        pat.pair_slot,
+        pat.nnz,
     )
     return pat, data
 

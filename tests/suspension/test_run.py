@@ -10,8 +10,14 @@ from forcespace.suspension.params import SuspensionParams, automatic_kn
 from forcespace.suspension.run import Trajectory, simulate
 
 SMALL = dict(
-    n_particles=40, phi=0.7, sigma=10.0, equilibration_strain=0.1, n_snapshots=3,
-    snapshot_strain_interval=0.02, disp_max=2e-3, record_interval=5,
+    n_particles=40,
+    phi=0.7,
+    sigma=10.0,
+    equilibration_strain=0.1,
+    n_snapshots=3,
+    snapshot_strain_interval=0.02,
+    disp_max=2e-3,
+    record_interval=5,
     checkpoint_interval=0.03,
 )
 

@@ -52,9 +52,22 @@ def test_two_spheres_pushed_together_follow_reynolds():
         assert approach == pytest.approx(expected, rel=1e-10)
         # and the lubrication force on the pair matches the same law
         terms = kernels.pair_terms(
-            state.positions, state.radii, state.pair_i, state.pair_j, state.shift,
-            state.cell_matrix, state.xi_t, state.contact_state, m.kn, m.kt, m.mu_f, m.t_c,
-            m.delta, m.gap_max, m.debye, m.tangential,
+            state.positions,
+            state.radii,
+            state.pair_i,
+            state.pair_j,
+            state.shift,
+            state.cell_matrix,
+            state.xi_t,
+            state.contact_state,
+            m.kn,
+            m.kt,
+            m.mu_f,
+            m.t_c,
+            m.delta,
+            m.gap_max,
+            m.debye,
+            m.tangential,
         )
         assert terms[4][0, 0] == pytest.approx(0.25 / (xi + m.delta), rel=1e-12)
 
@@ -91,8 +104,12 @@ def test_rate_control_is_linear_in_rate():
     """Without contacts or repulsion at rest, the hydrodynamic stress is proportional to rate."""
     from .conftest import make_state
 
-    s1, m1, _ = make_state(n=40, phi=0.5, seed=2, control="rate", shear_rate=1.0, lambda_repulsion=1e-6)
-    s2, m2, _ = make_state(n=40, phi=0.5, seed=2, control="rate", shear_rate=3.0, lambda_repulsion=1e-6)
+    s1, m1, _ = make_state(
+        n=40, phi=0.5, seed=2, control="rate", shear_rate=1.0, lambda_repulsion=1e-6
+    )
+    s2, m2, _ = make_state(
+        n=40, phi=0.5, seed=2, control="rate", shear_rate=3.0, lambda_repulsion=1e-6
+    )
     e1 = Engine(m1, "qdldl").evaluate(s1)
     e2 = Engine(m2, "qdldl").evaluate(s2)
     h1 = e1.stress["lubrication"][1] + e1.stress["solvent"][1]
@@ -100,3 +117,53 @@ def test_rate_control_is_linear_in_rate():
     assert h2 == pytest.approx(3.0 * h1, rel=1e-9)
     assert h1 > 1.0 / (6 * math.pi)  # lubrication adds to the solvent viscosity
     assert SIGMA0 == pytest.approx(1 / (6 * math.pi))
+
+
+def test_lees_edwards_images_see_the_affine_flow(dense_state):
+    """With U = U_inf everywhere, every pair (across the LE boundary too) sees the
+    relative velocity rate * r_y x: the image velocity shift is applied once, with its sign."""
+    from forcespace.suspension import kernels
+
+    state, m, _ = dense_state
+    rate = 0.7
+    n = state.radii.shape[0]
+    u = np.zeros((n, 3))
+    u[:, 0] = rate * state.positions[:, 1]
+    u[:, 2] = -0.5 * rate
+    u = u.ravel()
+    terms = kernels.pair_terms(
+        state.positions,
+        state.radii,
+        state.pair_i,
+        state.pair_j,
+        state.shift,
+        state.cell_matrix,
+        state.xi_t,
+        state.contact_state,
+        m.kn,
+        m.kt,
+        m.mu_f,
+        m.t_c,
+        m.delta,
+        m.gap_max,
+        m.debye,
+        m.tangential,
+    )
+    normal, branch, _, active, coef = terms[:5]
+    args = (state.pair_i, state.pair_j, state.shift, normal, coef, active)
+    f, _, _ = kernels.resistive_forces(u, rate, state.box[1], *args)
+    assert (state.shift[active, 1] != 0).any()  # some pairs cross the boundary
+    for k in np.flatnonzero(active):
+        local = np.array([0.0, 0.0, -0.5 * rate, rate * branch[k, 1], 0.0, -0.5 * rate])
+        fk, _, _ = kernels.resistive_forces(
+            local,
+            0.0,
+            1.0,
+            np.array([0]),
+            np.array([1]),
+            np.zeros((1, 2), dtype=np.int64),
+            normal[k : k + 1],
+            coef[k : k + 1],
+            np.array([True]),
+        )
+        assert np.allclose(f[k], fk[0], rtol=1e-10, atol=1e-12)

@@ -37,7 +37,9 @@ def _option_type(tp: Any) -> Any:
         return str
     if args and typing.get_origin(tp) is not typing.Literal:
         return _option_type(args[0])
-    return {"int": int, "float": float, "str": str, "bool": str}.get(getattr(tp, "__name__", ""), str)
+    return {"int": int, "float": float, "str": str, "bool": str}.get(
+        getattr(tp, "__name__", ""), str
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -121,9 +123,9 @@ def run(args: argparse.Namespace) -> int:
     rh = traj.rheology
     steady = rh.steady(params.equilibration_strain)
     eta = rh.mean_eta_r(params.equilibration_strain) if steady.any() else math.nan
+    control = f"sigma={params.sigma}" if params.stress_controlled else f"rate={params.shear_rate}"
     print(
-        f"{args.output}: N={params.n_particles} phi={params.phi} "
-        f"{'sigma=' + str(params.sigma) if params.stress_controlled else 'rate=' + str(params.shear_rate)} "
+        f"{args.output}: N={params.n_particles} phi={params.phi} {control} "
         f"eta_r={eta:.4g} snapshots={len(traj.snapshots)} max_overlap={traj.max_overlap:.4f}"
     )
     return 0

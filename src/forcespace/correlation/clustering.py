@@ -20,7 +20,9 @@ The fit compares each radial bin with the *annulus average* of the model,
 (1/(r2^2 - r1^2)) int_{r1^2}^{r2^2} g2(sqrt(u)) du (Gauss-Legendre), so bins much
 wider than xi do not bias it. Parameter errors are the weighted least-squares
 covariance (errors taken as absolute); errors of H, xi and I follow from it by
-linear propagation.
+linear propagation. Optionally (``resamples``) H, xi and I are also refitted on
+frame-bootstrap replicas of the profile, which accounts for the correlation between
+neighbouring bins (a frame with more clustering raises all of them).
 
 >>> h, xi, i = clustering_measures(5.17576, 0.438877, 43.8752)
 >>> round(h, 3), round(xi, 6), round(i, 5)
@@ -110,6 +112,9 @@ class ClusteringFit(Result):
     dof: int
     converged: bool
     message: str = ""
+    peak_height_boot_err: float = float("nan")  # frame-bootstrap error of H (NaN: not made)
+    xi_hwhm_boot_err: float = float("nan")  # frame-bootstrap error of xi
+    intensity_boot_err: float = float("nan")  # frame-bootstrap error of I
 
     SCHEMA_VERSION = 1
 
@@ -139,30 +144,20 @@ def _initial_guesses(g_first: float) -> list[tuple[float, float, float]]:
     return guesses
 
 
-def fit_clustering(
-    r_edges: np.ndarray, g2: np.ndarray, g2_err: np.ndarray, fit_h_max: float
-) -> ClusteringFit:
-    """Fit the SI form to the radial g2 on the bins ending at or below ``fit_h_max``.
-
-    ``r_edges`` (K + 1,), ``g2`` and ``g2_err`` (K,). Bins with zero or non-finite
-    error are skipped. Several starting points are tried and the lowest chi^2 kept;
-    if none converges the result is :meth:`ClusteringFit.failed`.
-    """
-    r_edges = np.asarray(r_edges, dtype=float)
-    g2 = np.asarray(g2, dtype=float)
-    g2_err = np.asarray(g2_err, dtype=float)
-    use = (r_edges[1:] <= fit_h_max * (1 + 1e-12)) & np.isfinite(g2) & np.isfinite(g2_err)
-    use &= g2_err > 0
-    r_lo, r_hi = r_edges[:-1][use], r_edges[1:][use]
-    y, sig = g2[use], g2_err[use]
-    if y.size < 4:
-        return ClusteringFit.failed(fit_h_max, f"only {y.size} usable bins below {fit_h_max}")
+def _least_squares(
+    r_lo: np.ndarray,
+    r_hi: np.ndarray,
+    y: np.ndarray,
+    sig: np.ndarray,
+    starts: list[tuple[float, float, float]],
+) -> tuple[float, np.ndarray, np.ndarray] | None:
+    """Best (chi2, popt, pcov) over the starting points, or None."""
 
     def model(_x: np.ndarray, c: float, a: float, b: float) -> np.ndarray:
         return g2_model_annulus(r_lo, r_hi, c, a, b)
 
     best: tuple[float, np.ndarray, np.ndarray] | None = None
-    for p0 in _initial_guesses(float(y[0])):
+    for p0 in starts:
         try:
             popt, pcov = curve_fit(
                 model,
@@ -179,6 +174,36 @@ def fit_clustering(
         chi2 = float((((model(r_lo, *popt) - y) / sig) ** 2).sum())
         if np.all(np.isfinite(pcov)) and (best is None or chi2 < best[0]):
             best = (chi2, popt, pcov)
+    return best
+
+
+def fit_clustering(
+    r_edges: np.ndarray,
+    g2: np.ndarray,
+    g2_err: np.ndarray,
+    fit_h_max: float,
+    resamples: np.ndarray | None = None,
+) -> ClusteringFit:
+    """Fit the SI form to the radial g2 on the bins ending at or below ``fit_h_max``.
+
+    ``r_edges`` (K + 1,), ``g2`` and ``g2_err`` (K,). Bins with zero or non-finite
+    error are skipped. Several starting points are tried and the lowest chi^2 kept;
+    if none converges the result is :meth:`ClusteringFit.failed`.
+    ``resamples`` (B, K): optional bootstrap replicas of ``g2`` (e.g. frames drawn
+    with replacement); each is refitted from the best fit, and the scatter of H,
+    xi and I over the replicas gives the ``*_boot_err`` fields, which include the
+    correlations between bins that the covariance errors ignore.
+    """
+    r_edges = np.asarray(r_edges, dtype=float)
+    g2 = np.asarray(g2, dtype=float)
+    g2_err = np.asarray(g2_err, dtype=float)
+    use = (r_edges[1:] <= fit_h_max * (1 + 1e-12)) & np.isfinite(g2) & np.isfinite(g2_err)
+    use &= g2_err > 0
+    r_lo, r_hi = r_edges[:-1][use], r_edges[1:][use]
+    y, sig = g2[use], g2_err[use]
+    if y.size < 4:
+        return ClusteringFit.failed(fit_h_max, f"only {y.size} usable bins below {fit_h_max}")
+    best = _least_squares(r_lo, r_hi, y, sig, _initial_guesses(float(y[0])))
     if best is None:
         return ClusteringFit.failed(fit_h_max, "least squares did not converge")
     chi2, popt, pcov = best
@@ -195,6 +220,16 @@ def fit_clustering(
         )
     derived_err = np.sqrt(np.maximum(np.einsum("ik,kl,il->i", jac, pcov, jac), 0.0))
     perr = np.sqrt(np.maximum(np.diag(pcov), 0.0))
+    boot_err = np.full(3, np.nan)
+    if resamples is not None and len(resamples) >= 2:
+        start = [tuple(float(v) for v in popt)]
+        measures = []
+        for replica in np.asarray(resamples, dtype=float)[:, use]:
+            fit = _least_squares(r_lo, r_hi, replica, sig, start)
+            if fit is not None:
+                measures.append(clustering_measures(*fit[1]))
+        if len(measures) >= 2:
+            boot_err = np.std(np.array(measures), axis=0, ddof=1)
     return ClusteringFit(
         c=c,
         a=a,
@@ -215,4 +250,7 @@ def fit_clustering(
         chi2=chi2,
         dof=int(y.size - 3),
         converged=True,
+        peak_height_boot_err=float(boot_err[0]),
+        xi_hwhm_boot_err=float(boot_err[1]),
+        intensity_boot_err=float(boot_err[2]),
     )

@@ -75,7 +75,7 @@ class CorrelationParams(Params):
     lobe_r_max: float = 5.0  # outer radius (<= radial_max)
     lobe_bins: int = 90  # folded angular bins on [0, 180) deg
     lobe_harmonics: int = 4  # Fourier harmonics m = 1..M in 2 theta for smoothing
-    n_bootstrap: int = 200  # frame resamples for the lobe-angle errors (0: none)
+    n_bootstrap: int = 200  # frame resamples for lobe-angle and fit errors (0: none)
     seed: int = 0  # seed of the bootstrap resampling
 
     def validate(self) -> None:
@@ -180,12 +180,18 @@ def _conclude(
     n_frames = int(n_v.size)
     weights = pair_weight(n_v, area)
     edges = binning.x_edges
-    cell = (edges[1] - edges[0]) ** 2
-    poisson = np.sqrt(counts) * float(weights.mean()) / cell
+    poisson = np.sqrt(counts) * float(weights.mean()) / binning.cell_area
     g2, g2_err = mean_and_error(g2_sum, g2_sq_sum, n_frames, poisson)
     r_edges = binning.r_edges
-    g2_r, g2_r_err = frame_average(radial_counts, weights, np.pi * np.diff(r_edges**2))
-    clustering = fit_clustering(r_edges, g2_r, g2_r_err, params.fit_h_max)
+    annuli = np.pi * np.diff(r_edges**2)
+    g2_r, g2_r_err = frame_average(radial_counts, weights, annuli)
+    clustering = fit_clustering(
+        r_edges,
+        g2_r,
+        g2_r_err,
+        params.fit_h_max,
+        _radial_resamples(radial_counts, weights, annuli, params),
+    )
     lobes = lobe_angles(
         angular_counts,
         weights,
@@ -221,6 +227,19 @@ def _conclude(
     )
 
 
+def _radial_resamples(
+    radial_counts: np.ndarray, weights: np.ndarray, annuli: np.ndarray, params: CorrelationParams
+) -> np.ndarray | None:
+    """Frame-bootstrap replicas (B, n_r) of the radial g2 (seed ``params.seed + 1``)."""
+    n_frames = radial_counts.shape[0]
+    if params.n_bootstrap < 2 or n_frames < 2:
+        return None
+    rng = np.random.default_rng(params.seed + 1)
+    per_frame = radial_counts * weights[:, None] / annuli[None, :]
+    picks = rng.integers(0, n_frames, size=(params.n_bootstrap, n_frames))
+    return np.stack([per_frame[p].mean(axis=0) for p in picks])
+
+
 def _default_threads(n_threads: int | None) -> int:
     if n_threads is not None:
         if n_threads < 1:
@@ -254,7 +273,7 @@ def pair_correlation(
     total = len(frames) if isinstance(frames, Sized) else 0
     binning = params.binning()
     threads = _default_threads(n_threads)
-    cell = params.bin_width**2
+    cell = binning.cell_area
     counts = np.zeros((binning.nx, binning.nx), dtype=np.int64)
     g2_sum = np.zeros(counts.shape)
     g2_sq_sum = np.zeros(counts.shape)

@@ -29,9 +29,10 @@ with |ds_k + n_k| <= e_k can reach the window, where e_k bounds |s_k| over the
 window and the disc of radius r_max; in the usual case (window inside the cell)
 that is exactly one image, and vertices sorted by s_1 let the loop skip the pairs
 with |ds_1| > e_1 altogether. Unordered pairs i < j are visited once and binned
-as both +dh (bin (k, l)) and -dh (the mirror bin (nx-1-k, nx-1-l)), so ``counts``
-holds ordered pairs and is exactly centrosymmetric, g2(h) = g2(-h). The loop over i is split
-round-robin over ``n_threads`` numba threads, each with its own histograms.
+as both +dh (bin (k, l)) and -dh (the mirror bin (nx-1-k, nx-1-l)), so
+``counts`` holds ordered pairs and is exactly centrosymmetric, g2(h) = g2(-h).
+The loop over i is split round-robin over ``n_threads`` numba threads, each with
+its own histograms.
 """
 
 from __future__ import annotations
@@ -90,6 +91,11 @@ class Binning:
     def theta_edges(self) -> np.ndarray:
         """Folded angular edges (n_theta + 1,) on [0, pi] [rad]."""
         return np.linspace(0.0, np.pi, self.n_theta + 1)
+
+    @property
+    def cell_area(self) -> float:
+        """Area of one Cartesian bin, (2 h_max / nx)^2 [force scale^2]."""
+        return (2.0 * self.h_max / self.nx) ** 2
 
     @property
     def n_r(self) -> int:
@@ -228,6 +234,7 @@ def _count_kernel(
     ht = np.zeros((n_threads, n_theta), dtype=np.int64)
     s0 = s[:, 0].copy()
     single = e0 < 0.5 and e1 < 0.5
+    disc_in_square = r_max <= h_max
     for t in prange(n_threads):
         for i in range(t, n, n_threads):
             si0 = s[i, 0]
@@ -263,14 +270,17 @@ def _count_kernel(
                             f1 = d1 + k1
                             hx = m00 * f0 + m01 * f1
                             hy = m10 * f0 + m11 * f1
-                            ux = (hx + h_max) * inv_dx
-                            uy = (hy + h_max) * inv_dx
-                            if 0.0 <= ux < nx and 0.0 <= uy < nx:
-                                # ux, uy >= 0, so int() is floor(); -dh goes to the mirror bin
-                                bx = int(ux)
-                                by = int(uy)
-                                h2[t, bx, by] += 1
-                                h2[t, nx - 1 - bx, nx - 1 - by] += 1
+                            # closed square: a superset of the disc |dh| < r_max <= h_max
+                            near = abs(hx) <= h_max and abs(hy) <= h_max
+                            if near:
+                                # arguments are >= 0, so int() is floor(); -dh: mirror bin
+                                bx = int((hx + h_max) * inv_dx)
+                                by = int((hy + h_max) * inv_dx)
+                                if bx < nx and by < nx:
+                                    h2[t, bx, by] += 1
+                                    h2[t, nx - 1 - bx, nx - 1 - by] += 1
+                            if disc_in_square and not near:
+                                continue
                             r2 = hx * hx + hy * hy
                             if r2 < r_max2:
                                 r = np.sqrt(r2)
@@ -296,7 +306,8 @@ def count_frame_numpy(heights: np.ndarray, lattice: np.ndarray, binning: Binning
     Vectorised over rows i of the pair matrix; used by the tests as the oracle and
     by the benchmark as the "plain NumPy" baseline. Each ordered pair i != j is
     evaluated explicitly (no +/- symmetry trick), with images enumerated from the
-    same bound e_k.
+    same bound e_k. (It bins -dh by its own floor rather than by the mirror bin,
+    which differs only for a separation exactly on a bin edge.)
     """
     basis = PeriodicCell(lattice).reduced().matrix
     minv = np.linalg.inv(basis)

@@ -95,14 +95,14 @@ class FreeEnergyParams(Params):
     # Monte Carlo (mechanical and NPT routes), see MonteCarloParams
     mechanical_mu: tuple[float, ...] = (0.27, 0.30, 0.33, 0.36, 0.39, 0.42, 0.45)
     mechanical_degree: int = 2
-    n_sweeps: int = 1000  # production sweeps per NVT node
-    n_tune_sweeps: int = 200
+    n_sweeps: int = 200  # production sweeps per NVT node (dU/dmu is self-averaging)
+    n_tune_sweeps: int = 100  # tuning and equilibration sweeps before recording
     record_every: int = 5
     vertex_step: float = 0.1
-    npt_sweeps: int = 4000
+    npt_sweeps: int = 1000
     npt_discard: float = 0.1  # fraction of the NPT series dropped as equilibration
-    box_move_every: int = 10
-    n_blocks: int = 20  # batch means
+    box_move_every: int = 2  # NPT box move every this many sweeps
+    n_blocks: int = 10  # batch means
     n_resample: int = 200  # resamples for the paper route's error on mu*
     seed: int = 0
 

@@ -38,17 +38,17 @@ def free_energy_per_vertex(
 def _argmin(mu: FloatArray, eps_over_n: FloatArray, f_p_star: float, sigma: float) -> float:
     spline = CubicSpline(mu, eps_over_n) if mu.size > 2 else None
 
-    def f(m: float) -> float:
-        e = float(spline(m)) if spline is not None else float(np.interp(m, mu, eps_over_n))
-        return float(ideal_free_energy(m, f_p_star, sigma)) + e
+    def f(m: FloatArray) -> FloatArray:
+        e = spline(m) if spline is not None else np.interp(m, mu, eps_over_n)
+        return ideal_free_energy(m, f_p_star, sigma) + e
 
     fine = np.linspace(mu[0], mu[-1], 401)
-    vals = np.array([f(m) for m in fine])
+    vals = f(fine)
     k = int(np.argmin(vals))
     if k == 0 or k == fine.size - 1:
         return math.nan
-    res = minimize_scalar(f, bounds=(fine[k - 1], fine[k + 1]), method="bounded",
-                          options={"xatol": 1e-10})  # fmt: skip
+    res = minimize_scalar(lambda m: float(f(np.array([m]))[0]), bounds=(fine[k - 1], fine[k + 1]),
+                          method="bounded", options={"xatol": 1e-10})  # fmt: skip
     return float(res.x)
 
 

@@ -178,8 +178,10 @@ def _exponents(sampling: UniformSampling) -> tuple[FloatArray, FloatArray]:
         ok = np.isfinite(y) & (y > 0)
         if ok.sum() < 2:
             continue
-        coef, cov = np.polyfit(x[ok], np.log(y[ok]), 1, cov=ok.sum() > 3)
-        b[k] = coef[0]
         if ok.sum() > 3:
+            coef, cov = np.polyfit(x[ok], np.log(y[ok]), 1, cov=True)
             b_err[k] = math.sqrt(cov[0, 0])
+        else:
+            coef = np.polyfit(x[ok], np.log(y[ok]), 1)
+        b[k] = coef[0]
     return b, b_err

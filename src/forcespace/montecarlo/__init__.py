@@ -1,1 +1,32 @@
-"""forcespace.montecarlo."""
+"""forcespace.montecarlo: Monte Carlo of the vertex gas in the tiling box (stage 5, METHODS.md 5.3).
+
+* ``box``: the seed's box family M(mu), A(mu), D = M' M^-1;
+* ``energy``: :func:`total_energy`, :func:`du_dmu` (cell lists, all images) and the
+  brute-force :func:`total_energy_reference`;
+* ``sample``: :func:`monte_carlo`, :class:`MonteCarloParams`, :class:`MonteCarloRun`;
+* ``compare``: the sampled g2 against the target g2.
+"""
+
+from forcespace.montecarlo.box import (
+    box_area,
+    box_area_derivative,
+    box_derivative_map,
+    mu_of_area,
+    tiling_box,
+)
+from forcespace.montecarlo.energy import du_dmu, total_energy, total_energy_reference
+from forcespace.montecarlo.sample import MonteCarloParams, MonteCarloRun, monte_carlo
+
+__all__ = [
+    "MonteCarloParams",
+    "MonteCarloRun",
+    "box_area",
+    "box_area_derivative",
+    "box_derivative_map",
+    "du_dmu",
+    "monte_carlo",
+    "mu_of_area",
+    "tiling_box",
+    "total_energy",
+    "total_energy_reference",
+]

@@ -30,13 +30,18 @@ from forcespace.geometry.box import lagrange_gauss_reduce
 from forcespace.potential.table import pair_energy, pair_energy_gradient
 
 
+# fast-math without "no infs / no NaNs": a hard disk returns inf and must propagate
+_FAST = {"reassoc", "contract", "nsz", "arcp"}
+
+
 @dataclasses.dataclass
 class CellGrid:
     """Mutable cell-list state of one configuration in one box (internal to the MC).
 
     ``t`` (N, 2) reduced fractional coordinates in [0, 1); ``reduced`` R (2, 2) and
     ``reduced_inv``; ``unimodular`` U with R = M U; ``n_a, n_b`` cells; ``k_a, k_b``
-    offsets searched; ``cell_id`` (n_cells, cap) int64, ``cell_t`` (n_cells, cap, 2),
+    the largest offsets; ``offsets`` (n_off, 2) int64 the cell offsets (da, db) whose
+    cells come within ``cutoff`` of the home cell; ``cell_id`` (n_cells, cap) int64, ``cell_t`` (n_cells, cap, 2),
     ``cell_count`` (n_cells,), ``cell_of``, ``slot_of`` (N,).
     """
 
@@ -50,6 +55,7 @@ class CellGrid:
     k_a: int
     k_b: int
     cutoff: float
+    offsets: np.ndarray
     cell_id: np.ndarray
     cell_t: np.ndarray
     cell_count: np.ndarray
@@ -68,8 +74,8 @@ class CellGrid:
         return self.s @ self.matrix.T
 
     def geometry(self) -> tuple:
-        """The tuple (R, n_a, n_b, k_a, k_b) passed to the njit kernels."""
-        return (self.reduced, self.n_a, self.n_b, self.k_a, self.k_b)
+        """The tuple (R, n_a, n_b, offsets) passed to the njit kernels."""
+        return (self.reduced, self.n_a, self.n_b, self.offsets)
 
     def store(self) -> tuple:
         """The tuple (cell_id, cell_t, cell_count, cell_of, slot_of) of the kernels."""
@@ -102,6 +108,37 @@ def _cell_counts(cutoff: float, plane: float, n_vertices: int, per_cutoff: int) 
     n = max(1, int(math.floor(plane * per_cutoff / cutoff)))
     n = min(n, max(1, 2 * int(math.sqrt(n_vertices)) + 1))
     return n, int(math.ceil(cutoff * n / plane))
+
+
+def _segment_distance(p: np.ndarray, q: np.ndarray) -> float:
+    """Distance from the origin to the segment [p, q]."""
+    d = q - p
+    dd = float(d @ d)
+    lam = 0.0 if dd == 0 else min(1.0, max(0.0, -float(p @ d) / dd))
+    return float(np.hypot(*(p + lam * d)))
+
+
+def cell_offsets(
+    reduced: np.ndarray, n_a: int, n_b: int, k_a: int, k_b: int, cutoff: float
+) -> np.ndarray:
+    """Offsets (da, db), |da| <= k_a, |db| <= k_b, of the cells within ``cutoff``.
+
+    Separations between the home cell and the cell at (da, db) fill the parallelogram
+    C [da - 1, da + 1] x [db - 1, db + 1], C = R diag(1/n_a, 1/n_b); an offset is
+    kept when that parallelogram comes closer than ``cutoff`` to the origin.
+    """
+    c = reduced @ np.diag([1.0 / n_a, 1.0 / n_b])
+    keep = []
+    for da in range(-k_a, k_a + 1):
+        for db in range(-k_b, k_b + 1):
+            if abs(da) <= 1 and abs(db) <= 1:
+                keep.append((da, db))
+                continue
+            corners = [c @ np.array([da + p, db + q]) for p, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+            dist = min(_segment_distance(corners[k], corners[(k + 1) % 4]) for k in range(4))
+            if dist < cutoff:
+                keep.append((da, db))
+    return np.array(keep, dtype=np.int64).reshape(-1, 2)
 
 
 def build_grid(
@@ -140,7 +177,8 @@ def build_grid(
     _fill(t, n_a, n_b, cell_id, cell_t, cell_count, cell_of, slot_of)
     return CellGrid(
         matrix=matrix, reduced=reduced, reduced_inv=np.linalg.inv(reduced), unimodular=uni,
-        t=t, n_a=n_a, n_b=n_b, k_a=k_a, k_b=k_b, cutoff=float(cutoff), cell_id=cell_id,
+        t=t, n_a=n_a, n_b=n_b, k_a=k_a, k_b=k_b, cutoff=float(cutoff),
+        offsets=cell_offsets(reduced, n_a, n_b, k_a, k_b, cutoff), cell_id=cell_id,
         cell_t=cell_t, cell_count=cell_count, cell_of=cell_of, slot_of=slot_of,
     )  # fmt: skip
 
@@ -150,34 +188,76 @@ def regrow(grid: CellGrid) -> CellGrid:
     return build_grid(grid.s, grid.matrix, grid.cutoff, capacity=2 * grid.cell_id.shape[1])
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def local_energy(i, t0, t1, geometry, store, kargs):  # pragma: no cover
     """Sum of V(h_j + image - h) over every partner j != i and every image, for a
     vertex at reduced fractional position (t0, t1); vertex i itself is skipped."""
-    reduced, n_a, n_b, k_a, k_b = geometry
+    reduced, n_a, n_b, offsets = geometry
     cell_id, cell_t, cell_count = store[0], store[1], store[2]
     r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
     ca = min(int(t0 * n_a), n_a - 1)
     cb = min(int(t1 * n_b), n_b - 1)
     e = 0.0
-    for da in range(-k_a, k_a + 1):
-        a = ca + da
+    for o in range(offsets.shape[0]):
+        a = ca + offsets[o, 0]
         sa = a // n_a
         a -= sa * n_a
+        b = cb + offsets[o, 1]
+        sb = b // n_b
+        b -= sb * n_b
         b0 = sa - t0
-        for db in range(-k_b, k_b + 1):
-            b = cb + db
-            sb = b // n_b
-            b -= sb * n_b
-            b1 = sb - t1
-            c = a * n_b + b
-            for k in range(cell_count[c]):
-                if cell_id[c, k] == i:
-                    continue
-                u0 = cell_t[c, k, 0] + b0
-                u1 = cell_t[c, k, 1] + b1
-                e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
+        b1 = sb - t1
+        c = a * n_b + b
+        for k in range(cell_count[c]):
+            if cell_id[c, k] == i:
+                continue
+            u0 = cell_t[c, k, 0] + b0
+            u1 = cell_t[c, k, 1] + b1
+            e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
     return e
+
+
+@njit(cache=True, fastmath=_FAST)
+def local_energy_change(i, t0, t1, n0, n1, geometry, store, kargs):  # pragma: no cover
+    """(E_i at (t0, t1), E_i at (n0, n1)) in one traversal when both positions share
+    a home cell (else two traversals of :func:`local_energy`)."""
+    reduced, n_a, n_b, offsets = geometry
+    ca = min(int(t0 * n_a), n_a - 1)
+    cb = min(int(t1 * n_b), n_b - 1)
+    if ca != min(int(n0 * n_a), n_a - 1) or cb != min(int(n1 * n_b), n_b - 1):
+        return (
+            local_energy(i, t0, t1, geometry, store, kargs),
+            local_energy(i, n0, n1, geometry, store, kargs),
+        )
+    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
+    # Cartesian offset of the new position from the old one
+    w0 = n0 - t0
+    w1 = n1 - t1
+    ex = r00 * w0 + r01 * w1
+    ey = r10 * w0 + r11 * w1
+    e_old = 0.0
+    e_new = 0.0
+    for o in range(offsets.shape[0]):
+        a = ca + offsets[o, 0]
+        sa = a // n_a
+        a -= sa * n_a
+        b = cb + offsets[o, 1]
+        sb = b // n_b
+        b -= sb * n_b
+        b0 = sa - t0
+        b1 = sb - t1
+        c = a * n_b + b
+        for k in range(cell_count[c]):
+            if cell_id[c, k] == i:
+                continue
+            u0 = cell_t[c, k, 0] + b0
+            u1 = cell_t[c, k, 1] + b1
+            dx = r00 * u0 + r01 * u1
+            dy = r10 * u0 + r11 * u1
+            e_old += pair_energy(dx, dy, *kargs)
+            e_new += pair_energy(dx - ex, dy - ey, *kargs)
+    return e_old, e_new
 
 
 @njit(cache=True)
@@ -187,7 +267,7 @@ def pair_sums(geometry, store, t, kargs, dmap):  # pragma: no cover
     Half of each is the sum over unordered pairs (i < j, every image) plus the
     self-image energy (1/2) sum_i sum_{n != 0} V(R n).
     """
-    reduced, n_a, n_b, k_a, k_b = geometry
+    reduced, n_a, n_b, offsets = geometry
     cell_id, cell_t, cell_count = store[0], store[1], store[2]
     r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
     d00, d01, d10, d11 = dmap[0, 0], dmap[0, 1], dmap[1, 0], dmap[1, 1]
@@ -199,24 +279,23 @@ def pair_sums(geometry, store, t, kargs, dmap):  # pragma: no cover
         t1 = t[i, 1]
         ca = min(int(t0 * n_a), n_a - 1)
         cb = min(int(t1 * n_b), n_b - 1)
-        for da in range(-k_a, k_a + 1):
-            a = ca + da
+        for o in range(offsets.shape[0]):
+            a = ca + offsets[o, 0]
             sa = a // n_a
             a -= sa * n_a
-            for db in range(-k_b, k_b + 1):
-                b = cb + db
-                sb = b // n_b
-                b -= sb * n_b
-                c = a * n_b + b
-                for k in range(cell_count[c]):
-                    if cell_id[c, k] == i and sa == 0 and sb == 0:
-                        continue
-                    u0 = cell_t[c, k, 0] + sa - t0
-                    u1 = cell_t[c, k, 1] + sb - t1
-                    dx = r00 * u0 + r01 * u1
-                    dy = r10 * u0 + r11 * u1
-                    e += pair_energy(dx, dy, *kargs)
-                    if want_grad:
-                        gx, gy = pair_energy_gradient(dx, dy, *kargs)
-                        w += gx * (d00 * dx + d01 * dy) + gy * (d10 * dx + d11 * dy)
+            b = cb + offsets[o, 1]
+            sb = b // n_b
+            b -= sb * n_b
+            c = a * n_b + b
+            for k in range(cell_count[c]):
+                if cell_id[c, k] == i and sa == 0 and sb == 0:
+                    continue
+                u0 = cell_t[c, k, 0] + sa - t0
+                u1 = cell_t[c, k, 1] + sb - t1
+                dx = r00 * u0 + r01 * u1
+                dy = r10 * u0 + r11 * u1
+                e += pair_energy(dx, dy, *kargs)
+                if want_grad:
+                    gx, gy = pair_energy_gradient(dx, dy, *kargs)
+                    w += gx * (d00 * dx + d01 * dy) + gy * (d10 * dx + d11 * dy)
     return e, w

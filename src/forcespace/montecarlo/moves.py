@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from forcespace.montecarlo.cells import local_energy
+from forcespace.montecarlo.cells import local_energy_change
 
 OK = 0
 OVERFLOW = 1
@@ -42,7 +42,7 @@ def vertex_moves(
     means a cell was full; the caller grows the cells and resumes at ``next_move``.
     ``delta_energy`` includes the factor c (NaN when an infinite energy was left).
     """
-    reduced, n_a, n_b, k_a, k_b = geometry
+    reduced, n_a, n_b, offsets = geometry
     cell_id, cell_t, cell_count, cell_of, slot_of = store
     cap = cell_id.shape[1]
     q00, q01, q10, q11 = reduced_inv[0, 0], reduced_inv[0, 1], reduced_inv[1, 0], reduced_inv[1, 1]
@@ -64,10 +64,9 @@ def vertex_moves(
         if no_pairs:
             de = 0.0
         else:
-            e_new = local_energy(i, t0, t1, geometry, store, kargs)
+            e_old, e_new = local_energy_change(i, t[i, 0], t[i, 1], t0, t1, geometry, store, kargs)
             if not math.isfinite(e_new):
                 continue
-            e_old = local_energy(i, t[i, 0], t[i, 1], geometry, store, kargs)
             if math.isfinite(e_old):
                 de = factor * (e_new - e_old)
                 if de > 0.0 and uniforms[m] >= math.exp(-de):

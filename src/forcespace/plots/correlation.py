@@ -25,27 +25,33 @@ __all__ = [
     "plot_radial_fit",
 ]
 
+
+def _err(cov: float, boot: float) -> float:
+    """The frame-bootstrap error where it was made, else the covariance error."""
+    return boot if np.isfinite(boot) else cov
+
+
 # name -> (label, value getter, error getter)
 MEASURES: dict[str, tuple[str, Any, Any]] = {
     "peak_height": (
         "$H$",
         lambda c: c.clustering.peak_height,
-        lambda c: c.clustering.peak_height_err,
+        lambda c: _err(c.clustering.peak_height_err, c.clustering.peak_height_boot_err),
     ),
     "xi_hwhm": (
         r"$\xi$ (HWHM)",
         lambda c: c.clustering.xi_hwhm,
-        lambda c: c.clustering.xi_hwhm_err,
+        lambda c: _err(c.clustering.xi_hwhm_err, c.clustering.xi_hwhm_boot_err),
     ),
     "xi_fwhm": (
         r"$2\xi$ (FWHM)",
         lambda c: c.clustering.xi_fwhm,
-        lambda c: c.clustering.xi_fwhm_err,
+        lambda c: 2 * _err(c.clustering.xi_hwhm_err, c.clustering.xi_hwhm_boot_err),
     ),
     "intensity": (
         r"$\mathcal{I}$",
         lambda c: c.clustering.intensity,
-        lambda c: c.clustering.intensity_err,
+        lambda c: _err(c.clustering.intensity_err, c.clustering.intensity_boot_err),
     ),
     "theta_1": (r"$\theta_1$ [deg]", lambda c: c.lobes.theta_1, lambda c: c.lobes.theta_1_err),
     "theta_2": (r"$\theta_2$ [deg]", lambda c: c.lobes.theta_2, lambda c: c.lobes.theta_2_err),

@@ -50,7 +50,7 @@ from forcespace.errors import ParameterError
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
-from forcespace.rheology.constitutive import fit_power_prefactor, make_law
+from forcespace.rheology.constitutive import ConstitutiveLaw, fit_power_prefactor, make_law
 from forcespace.rheology.dst import (
     INTERPOLANTS,
     SmoothCurve,
@@ -82,6 +82,8 @@ class RheologyParams(Params):
     max_roots: int = 4  # DST roots kept per phi
     fit_wyart_cates: bool = True  # fit the Wyart-Cates model when eta_sim is given
     n_phi_line: int = 121  # phi points of the Wyart-Cates DST and shear-jamming lines
+    n_bootstrap: int = 100  # resamples of mu* within its errors for the DST root errors
+    seed: int = 0  # of the bootstrap
 
     def validate(self) -> None:
         require_choice("law", self.law, ("power", "boyer"))
@@ -97,6 +99,7 @@ class RheologyParams(Params):
         require_range("n_fine", self.n_fine, 16, None)
         require_range("max_roots", self.max_roots, 1, None)
         require_range("n_phi_line", self.n_phi_line, 2, None)
+        require_range("n_bootstrap", self.n_bootstrap, 0, None)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -128,8 +131,11 @@ class FlowDiagram(Result):
     dst_rhs_fine: FloatArray  # (mu - mu_c)/(mu + mu_c)
     dst_region_fine: NDArray[np.bool_]  # S > 1
     dst_roots: FloatArray
+    dst_roots_err: FloatArray  # bootstrap standard error of dst_roots (NaN if not resampled)
+    dst_roots_stability: FloatArray  # (n_phi,) fraction of draws with the nominal root count
     max_slope: FloatArray  # (n_phi,) max over sigma of S
     phi_dst: float  # smallest phi with DST (NaN if none)
+    phi_dst_err: float  # bootstrap standard error of phi_dst
     # --- simulation (None when not given) ---------------------------------------
     eta_sim: FloatArray | None = None
     eta_sim_err: FloatArray | None = None
@@ -198,6 +204,91 @@ def _phi_threshold(phi: FloatArray, max_slope: FloatArray) -> float:
     return float(roots[0]) if roots.size else math.nan
 
 
+def _row_max(values: FloatArray) -> FloatArray:
+    """Max over the last axis ignoring NaN; NaN for all-NaN rows."""
+    finite = np.isfinite(values)
+    out = np.where(finite, values, -np.inf).max(axis=-1)
+    return np.where(finite.any(axis=-1), out, np.nan)
+
+
+def _theory(
+    sigma: FloatArray,
+    mu: FloatArray,
+    mu_err: FloatArray,
+    x_fine: FloatArray,
+    unit_law: ConstitutiveLaw,
+    kind: str,
+) -> tuple[FloatArray, FloatArray, list[FloatArray]]:
+    """Per phi: the smooth mu(ln sigma), its derivative, and the DST roots S = 1."""
+    shape = (mu.shape[0], x_fine.size)
+    mu_fine, dmu_fine = np.full(shape, np.nan), np.full(shape, np.nan)
+    roots: list[FloatArray] = []
+    for a in range(mu.shape[0]):
+        ok = np.isfinite(mu[a])
+        if ok.sum() < 2:
+            roots.append(np.empty(0))
+            continue
+        curve = SmoothCurve.fit(np.log(sigma[ok]), mu[a, ok], mu_err[a, ok], kind)
+        mu_fine[a] = curve(x_fine)
+        dmu_fine[a] = curve.derivative(x_fine)
+        slope_a = unit_law.dlneta_dmu(mu_fine[a]) * dmu_fine[a]
+
+        def slope_at(t: float, c: SmoothCurve = curve) -> float:
+            return float(unit_law.dlneta_dmu(c(t)) * c.derivative(t))
+
+        roots.append(dst_roots_from_slope(x_fine, slope_a, slope_at))
+    return mu_fine, dmu_fine, roots
+
+
+def _bootstrap(
+    phi: FloatArray,
+    sigma: FloatArray,
+    mu: FloatArray,
+    mu_err: FloatArray,
+    x_fine: FloatArray,
+    unit_law: ConstitutiveLaw,
+    params: RheologyParams,
+    roots: list[FloatArray],
+    phi_dst: float,
+) -> tuple[FloatArray, float, FloatArray]:
+    """Standard errors of the DST roots and phi_DST over mu* + mu_err z (z ~ N(0, 1)).
+
+    Each nominal root is matched to the nearest root (in ln sigma) of every draw that
+    has any; returns (root errors (n_phi, max_roots), phi_DST error, per-phi fraction
+    of draws with as many roots as the nominal curve: a robustness diagnostic, low
+    when noise in mu* creates or removes roots).
+    """
+    width = params.max_roots
+    err = np.full((phi.size, width), np.nan)
+    same = np.full(phi.size, np.nan)
+    if params.n_bootstrap < 2 or not np.any(np.nan_to_num(mu_err) > 0):
+        return err, math.nan, same
+    rng = np.random.default_rng(params.seed)
+    matched: list[list[FloatArray]] = [[] for _ in phi]
+    counts = np.zeros(phi.size)
+    phis = []
+    for _ in range(params.n_bootstrap):
+        mu_b = mu + np.nan_to_num(mu_err) * rng.standard_normal(mu.shape)
+        mf, dmf, rb = _theory(sigma, mu_b, mu_err, x_fine, unit_law, params.interpolant)
+        phis.append(_phi_threshold(phi, _row_max(unit_law.dlneta_dmu(mf) * dmf)))
+        for a, r in enumerate(rb):
+            counts[a] += r.size == roots[a].size
+            nominal = np.sort(roots[a])[:width]
+            if r.size and nominal.size:
+                lr = np.log(r)
+                near = lr[np.argmin(np.abs(lr[None, :] - np.log(nominal)[:, None]), axis=1)]
+                matched[a].append(near)
+    for a, d in enumerate(matched):
+        if len(d) > 1:
+            arr = np.array(d)
+            err[a, : arr.shape[1]] = np.exp(arr.mean(axis=0)) * arr.std(axis=0, ddof=1)
+    same = counts / params.n_bootstrap
+    p = np.array(phis)
+    p = p[np.isfinite(p)]
+    phi_err = float(p.std(ddof=1)) if p.size > 1 and math.isfinite(phi_dst) else math.nan
+    return err, phi_err, same
+
+
 def flow_diagram(
     phi: ArrayLike,
     sigma: ArrayLike,
@@ -242,31 +333,15 @@ def flow_diagram(
 
     sigma_fine = log_grid(sig_a, params.n_fine)
     x_fine = np.log(sigma_fine)
-    n_phi, n_fine = phi_a.size, params.n_fine
-    mu_fine = np.full((n_phi, n_fine), np.nan)
-    dmu_fine = np.full((n_phi, n_fine), np.nan)
-    roots: list[FloatArray] = []
-    for a in range(n_phi):
-        ok = np.isfinite(mu[a])
-        if ok.sum() < 2:
-            roots.append(np.empty(0))
-            continue
-        curve = SmoothCurve.fit(np.log(sig_a[ok]), mu[a, ok], mu_err[a, ok], params.interpolant)
-        mu_fine[a] = curve(x_fine)
-        dmu_fine[a] = curve.derivative(x_fine)
-        slope_a = unit_law.dlneta_dmu(mu_fine[a]) * dmu_fine[a]
-
-        def slope_at(t: float, c: SmoothCurve = curve) -> float:
-            return float(unit_law.dlneta_dmu(c(t)) * c.derivative(t))
-
-        roots.append(dst_roots_from_slope(x_fine, slope_a, slope_at))
-        report(progress, a + 1, n_phi + 2, f"theory phi={phi_a[a]:.3f}")
+    mu_fine, dmu_fine, roots = _theory(sig_a, mu, mu_err, x_fine, unit_law, params.interpolant)
+    report(progress, 1, 3, "theory")
     slope_fine = unit_law.dlneta_dmu(mu_fine) * dmu_fine
-    with np.errstate(invalid="ignore"):
-        dst_region = np.nan_to_num(slope_fine, nan=-np.inf) > 1.0
-        max_slope = np.array(
-            [np.nanmax(r) if np.any(np.isfinite(r)) else np.nan for r in slope_fine]
-        )
+    dst_region = np.nan_to_num(slope_fine, nan=-np.inf) > 1.0
+    max_slope = _row_max(slope_fine)
+    phi_dst = _phi_threshold(phi_a, max_slope)
+    roots_err, phi_dst_err, roots_same = _bootstrap(
+        phi_a, sig_a, mu, mu_err, x_fine, unit_law, params, roots, phi_dst
+    )
     eta_fine = law.eta(mu_fine) * scale
     eta_grid = law.eta(mu) * scale
 
@@ -275,7 +350,7 @@ def flow_diagram(
         out.update(_simulation_part(phi_a, sig_a, x_fine, eta_s, eta_se, mu_s, params))
         if params.fit_wyart_cates:
             out.update(_wyart_cates_part(phi_a, sig_a, sigma_fine, eta_s, eta_se, fr, fr_e, params))
-    report(progress, n_phi + 2, n_phi + 2, "done")
+    report(progress, 3, 3, "done")
     return FlowDiagram(
         params=params,
         phi=phi_a,
@@ -295,8 +370,11 @@ def flow_diagram(
         dst_rhs_fine=(mu_fine - mu_c) / (mu_fine + mu_c),
         dst_region_fine=dst_region,
         dst_roots=pad_roots(roots, params.max_roots),
+        dst_roots_err=roots_err,
+        dst_roots_stability=roots_same,
         max_slope=max_slope,
-        phi_dst=_phi_threshold(phi_a, max_slope),
+        phi_dst=phi_dst,
+        phi_dst_err=phi_dst_err,
         eta_sim=eta_s,
         eta_sim_err=eta_se,
         mu_sim=mu_s,

@@ -23,8 +23,22 @@ _SLIDING = 3
 
 @njit(cache=True)
 def pair_terms(
-    pos, radii, pair_i, pair_j, shift, cell, xi_t, state, kn, kt, mu_f, t_c, delta,
-    gap_max, debye, tangential,
+    pos,
+    radii,
+    pair_i,
+    pair_j,
+    shift,
+    cell,
+    xi_t,
+    state,
+    kn,
+    kt,
+    mu_f,
+    t_c,
+    delta,
+    gap_max,
+    debye,
+    tangential,
 ):  # pragma: no cover - compiled
     """Geometry, contact state machine and the position-dependent pair forces.
 
@@ -139,7 +153,14 @@ def resistive_forces(u, rate, ly, pair_i, pair_j, shift, normal, coef, active): 
         if not active[k]:
             continue
         vn, vs, vq = _pair_modes(k, u, pair_i, pair_j, shift, normal, coef, dvx)
-        x, aa, bb, cc, c1, c2 = coef[k, 0], coef[k, 1], coef[k, 2], coef[k, 3], coef[k, 4], coef[k, 5]
+        x, aa, bb, cc, c1, c2 = (
+            coef[k, 0],
+            coef[k, 1],
+            coef[k, 2],
+            coef[k, 3],
+            coef[k, 4],
+            coef[k, 5],
+        )
         nx = normal[k, 0]
         ny = normal[k, 1]
         ft = aa * vs + bb * vq

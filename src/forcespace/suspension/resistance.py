@@ -34,10 +34,20 @@ def cholmod_available() -> bool:
     return True
 
 
-def resolve_solver(name: str) -> str:
-    """'auto' -> 'cholmod' when installed, else 'qdldl'; checks an explicit choice."""
+#: Below this N, qdldl's simplicial LDL^T beats CHOLMOD's supernodal refactorization
+#: (measured: 1.95 vs 2.15 ms at 3N = 1500; 14.8 vs 10.4 ms at 3N = 6000; DEPENDENCIES.md).
+CHOLMOD_MIN_PARTICLES = 1000
+
+
+def resolve_solver(name: str, n_particles: int | None = None) -> str:
+    """The back-end to use; checks an explicit choice.
+
+    'auto' is CHOLMOD when scikit-sparse is installed and N >= CHOLMOD_MIN_PARTICLES
+    (or N unknown), else qdldl (always installable).
+    """
     if name == "auto":
-        return "cholmod" if cholmod_available() else "qdldl"
+        small = n_particles is not None and n_particles < CHOLMOD_MIN_PARTICLES
+        return "cholmod" if cholmod_available() and not small else "qdldl"
     if name == "cholmod" and not cholmod_available():
         raise ParameterError("solver='cholmod' but scikit-sparse is not installed")
     if name not in ("cholmod", "qdldl", "splu"):
@@ -223,7 +233,9 @@ class CholeskySolver:
                             self._factor = analyze(low)
                     self._factor.cholesky_inplace(low)
                 except CholmodNotPositiveDefiniteError as exc:
-                    raise ConvergenceError(f"resistance matrix not positive definite: {exc}")
+                    raise ConvergenceError(
+                        f"resistance matrix not positive definite: {exc}"
+                    ) from exc
             elif self.backend == "qdldl":
                 import qdldl
 
@@ -242,7 +254,7 @@ class CholeskySolver:
                     options={"SymmetricMode": True},
                 )
         except ValueError as exc:  # qdldl / splu report singular matrices this way
-            raise ConvergenceError(f"factorization of the resistance matrix failed: {exc}")
+            raise ConvergenceError(f"factorization of the resistance matrix failed: {exc}") from exc
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """x with R x = b (b of shape (3N,) or (3N, k))."""

@@ -22,8 +22,16 @@ STRESS_PARTS = ("contact", "repulsion", "lubrication", "solvent")
 
 #: Scalar columns of a rheology row, in order.
 COLUMNS = (
-    "strain", "time", "shear_rate", "dt", "n_contacts", "n_frictional", "n_sliding",
-    "max_overlap", "stress_error", "residual",
+    "strain",
+    "time",
+    "shear_rate",
+    "dt",
+    "n_contacts",
+    "n_frictional",
+    "n_sliding",
+    "max_overlap",
+    "stress_error",
+    "residual",
 )
 
 
@@ -42,7 +50,7 @@ class Rheology(Result):
     max_overlap: np.ndarray  # (T,) largest overlap -h [a]
     stress_error: np.ndarray  # (T,) |sigma_xy - target|/target at that step (nan: rate control)
     residual: np.ndarray  # (T,) max|R U - F|/max|F| at that step
-    provenance: Provenance = Provenance()
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     SCHEMA_VERSION = 1
 
@@ -94,14 +102,21 @@ class Rheology(Result):
 
 
 def rheology_row(state, ev, target_code: float) -> tuple[list, np.ndarray]:
-    """One row (scalars in COLUMNS order, parts (4, 3) in sigma0) from a state and its evaluation."""
+    """One row (scalars in COLUMNS order, stress parts (4, 3) [sigma0]) of an evaluated state."""
     parts = np.array([ev.stress[p] for p in STRESS_PARTS]) / SIGMA0
     total_xy = float(sum(ev.stress[p][1] for p in STRESS_PARTS))
     err = abs(total_xy - target_code) / target_code if math.isfinite(target_code) else math.nan
     cs = ev.contact_state
     row = [
-        state.strain, state.time, ev.shear_rate, ev.dt, int((cs != 0).sum()),
-        int(((cs == 2) | (cs == 3)).sum()), int((cs == 3).sum()), ev.max_overlap, err,
+        state.strain,
+        state.time,
+        ev.shear_rate,
+        ev.dt,
+        int((cs != 0).sum()),
+        int(((cs == 2) | (cs == 3)).sum()),
+        int((cs == 3).sum()),
+        ev.max_overlap,
+        err,
         ev.residual,
     ]
     return row, parts
@@ -113,11 +128,18 @@ def rheology_from_rows(rows: list, parts: list, provenance: Provenance) -> Rheol
     col = {name: table[:, k] for k, name in enumerate(COLUMNS)}
     p = np.array(parts, dtype=np.float64).reshape(-1, len(STRESS_PARTS), 3)
     return Rheology(
-        strain=col["strain"], time=col["time"], shear_rate=col["shear_rate"], dt=col["dt"],
-        sigma_parts=p, n_contacts=col["n_contacts"].astype(np.int64),
+        strain=col["strain"],
+        time=col["time"],
+        shear_rate=col["shear_rate"],
+        dt=col["dt"],
+        sigma_parts=p,
+        n_contacts=col["n_contacts"].astype(np.int64),
         n_frictional=col["n_frictional"].astype(np.int64),
-        n_sliding=col["n_sliding"].astype(np.int64), max_overlap=col["max_overlap"],
-        stress_error=col["stress_error"], residual=col["residual"], provenance=provenance,
+        n_sliding=col["n_sliding"].astype(np.int64),
+        max_overlap=col["max_overlap"],
+        stress_error=col["stress_error"],
+        residual=col["residual"],
+        provenance=provenance,
     )
 
 
@@ -136,12 +158,24 @@ def make_snapshot(state, ev, sigma: float | None) -> Snapshot:
     drag = -state.radii[:, None] * (vel - np.column_stack((rate * pos[:, 1], np.zeros(n))))
     torque = -(4.0 / 3.0) * state.radii**3 * (omega + 0.5 * rate)
     return Snapshot(
-        positions=pos, radii=state.radii.copy(), velocities=vel, angular_velocities=omega,
-        box_size=np.array([lx, ly]), le_offset=float(state.le_offset), strain=float(state.strain),
-        time=float(state.time), shear_rate=float(rate),
-        sigma=math.nan if sigma is None else float(sigma), pair_i=pi.astype(np.int64),
-        pair_j=pj.astype(np.int64), pair_shift=shift.astype(np.int64), gap=ev.gap[keep].copy(),
+        positions=pos,
+        radii=state.radii.copy(),
+        velocities=vel,
+        angular_velocities=omega,
+        box_size=np.array([lx, ly]),
+        le_offset=float(state.le_offset),
+        strain=float(state.strain),
+        time=float(state.time),
+        shear_rate=float(rate),
+        sigma=math.nan if sigma is None else float(sigma),
+        pair_i=pi.astype(np.int64),
+        pair_j=pj.astype(np.int64),
+        pair_shift=shift.astype(np.int64),
+        gap=ev.gap[keep].copy(),
         contact_state=ev.contact_state[keep].astype(np.int8),
-        force_contact=(ev.f_spring + ev.f_dashpot)[keep], force_repulsion=ev.f_rep[keep],
-        force_lubrication=ev.f_lub[keep], drag_force=drag, drag_torque=torque,
+        force_contact=(ev.f_spring + ev.f_dashpot)[keep],
+        force_repulsion=ev.f_rep[keep],
+        force_lubrication=ev.f_lub[keep],
+        drag_force=drag,
+        drag_torque=torque,
     )

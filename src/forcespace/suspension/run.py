@@ -45,8 +45,16 @@ from forcespace.suspension.step import Engine, Model, State, advance, initial_st
 
 __all__ = ["Trajectory", "simulate"]
 
-_STATE_ARRAYS = ("positions", "radii", "pair_i", "pair_j", "shift", "xi_t", "contact_state",
-                 "disp_na")
+_STATE_ARRAYS = (
+    "positions",
+    "radii",
+    "pair_i",
+    "pair_j",
+    "shift",
+    "xi_t",
+    "contact_state",
+    "disp_na",
+)
 _STATE_SCALARS = ("le_offset", "time", "strain", "step", "strain_rebuild")
 
 
@@ -61,7 +69,7 @@ class Trajectory(Result):
     max_overlap: float  # largest overlap seen over the run [a]
     overlap_ok: bool  # max_overlap <= params.max_overlap
     solver: str  # linear-solver back-end used
-    provenance: Provenance = Provenance()
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     SCHEMA_VERSION = 1
 
@@ -73,7 +81,7 @@ def simulate(
 ) -> Trajectory:
     """Run the simulator (module docstring); ``checkpoint`` enables checkpoint/resume."""
     model = Model.from_params(params)
-    solver = resolve_solver(params.solver)
+    solver = resolve_solver(params.solver, params.n_particles)
     rng = np.random.default_rng(params.seed)
     ck = Path(checkpoint) if checkpoint is not None else None
     if ck is not None and ck.exists():
@@ -113,10 +121,9 @@ def simulate(
             eta = (part[:, 1].sum()) / ev.shear_rate if ev.shear_rate != 0 else math.inf
             report(
                 progress,
-                int(round(1000 * min(state.strain, total))),
-                int(round(1000 * total)),
-                f"strain {state.strain:.3f}/{total:.3f}, rate {ev.shear_rate:.4g}, "
-                f"eta_r {eta:.4g}",
+                round(1000 * min(state.strain, total)),
+                round(1000 * total),
+                f"strain {state.strain:.3f}/{total:.3f}, rate {ev.shear_rate:.4g}, eta_r {eta:.4g}",
             )
         if snap_due:
             snap = make_snapshot(state, ev, params.sigma if params.stress_controlled else None)

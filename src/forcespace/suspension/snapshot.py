@@ -27,8 +27,8 @@ from enum import IntEnum
 
 import numpy as np
 
-from forcespace.geometry.lees_edwards import sheared_box_cell
 from forcespace.geometry.box import PeriodicCell
+from forcespace.geometry.lees_edwards import sheared_box_cell
 from forcespace.results import Result
 
 

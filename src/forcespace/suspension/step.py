@@ -151,7 +151,9 @@ def build_pairs(
     )
 
 
-def initial_state(positions: np.ndarray, radii: np.ndarray, box: tuple[float, float], model: Model) -> State:
+def initial_state(
+    positions: np.ndarray, radii: np.ndarray, box: tuple[float, float], model: Model
+) -> State:
     """A state at rest (t = 0, strain 0, offset 0) with a fresh Verlet list."""
     pos, pi, pj, sh = build_pairs(positions, radii, box, 0.0, model)
     e = pi.shape[0]
@@ -202,19 +204,47 @@ class Engine:
         n = state.radii.shape[0]
         (normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_t, cstate) = (
             kernels.pair_terms(
-                state.positions, state.radii, state.pair_i, state.pair_j, state.shift, cell,
-                state.xi_t, state.contact_state, m.kn, m.kt, m.mu_f, m.t_c, m.delta,
-                m.gap_max, m.debye, m.tangential,
+                state.positions,
+                state.radii,
+                state.pair_i,
+                state.pair_j,
+                state.shift,
+                cell,
+                state.xi_t,
+                state.contact_state,
+                m.kn,
+                m.kt,
+                m.mu_f,
+                m.t_c,
+                m.delta,
+                m.gap_max,
+                m.debye,
+                m.tangential,
             )
         )
         data = assemble(
-            state.radii, state.pair_i, state.pair_j, normal, coef, active,
-            pat.diag_slot, pat.pair_slot, pat.nnz,
+            state.radii,
+            state.pair_i,
+            state.pair_j,
+            normal,
+            coef,
+            active,
+            pat.diag_slot,
+            pat.pair_slot,
+            pat.nnz,
         )
         solver.factor(data)
+        self.last_data = data  # for benchmarks and checks
         b_h = kernels.affine_rhs(
-            state.positions, state.radii, ly, state.pair_i, state.pair_j, state.shift,
-            normal, coef, active,
+            state.positions,
+            state.radii,
+            ly,
+            state.pair_i,
+            state.pair_j,
+            state.shift,
+            normal,
+            coef,
+            active,
         )
         f_rc = kernels.gather(n, state.pair_i, state.pair_j, f_spring + f_rep, tq_spring)
         rhs = np.column_stack((b_h, f_rc))
@@ -261,13 +291,38 @@ class Engine:
             rhs_total = rate * b_h + f_rc
             scale = max(np.abs(rhs_total).max(), 1e-300)
             residual = float(np.abs(full @ u - rhs_total).max() / scale)
-        overlap = float(max(0.0, -(np.linalg.norm(branch, axis=1) - state.radii[state.pair_i]
-                                  - state.radii[state.pair_j]).min())) if gap.size else 0.0
+        overlap = (
+            float(
+                max(
+                    0.0,
+                    -(
+                        np.linalg.norm(branch, axis=1)
+                        - state.radii[state.pair_i]
+                        - state.radii[state.pair_j]
+                    ).min(),
+                )
+            )
+            if gap.size
+            else 0.0
+        )
         return Evaluation(
-            velocity=u, shear_rate=float(rate), dt=float(dt), normal=normal, branch=branch,
-            gap=gap, active=active, xi_t=xi_t, contact_state=cstate, slip=slip,
-            f_spring=f_spring, f_dashpot=f_dash, f_lub=f_lub, f_rep=f_rep, stress=stress,
-            residual=residual, max_overlap=overlap,
+            velocity=u,
+            shear_rate=float(rate),
+            dt=float(dt),
+            normal=normal,
+            branch=branch,
+            gap=gap,
+            active=active,
+            xi_t=xi_t,
+            contact_state=cstate,
+            slip=slip,
+            f_spring=f_spring,
+            f_dashpot=f_dash,
+            f_lub=f_lub,
+            f_rep=f_rep,
+            stress=stress,
+            residual=residual,
+            max_overlap=overlap,
         )
 
 
@@ -293,8 +348,15 @@ def advance(state: State, ev: Evaluation, model: Model) -> State:
     shift = remap_image_shifts(state.shift, wraps) if wraps else state.shift
     strain = state.strain + rate * dt
     new = dataclasses.replace(
-        state, positions=pos, le_offset=offset, time=state.time + dt, strain=strain,
-        step=state.step + 1, shift=shift, xi_t=xi_t, contact_state=ev.contact_state,
+        state,
+        positions=pos,
+        le_offset=offset,
+        time=state.time + dt,
+        strain=strain,
+        step=state.step + 1,
+        shift=shift,
+        xi_t=xi_t,
+        contact_state=ev.contact_state,
         disp_na=disp_na,
     )
     r_cut = model.list_cutoff(float(state.radii.max()))
@@ -326,6 +388,13 @@ def rebuild(state: State, model: Model) -> State:
                 xi_t[k] = state.xi_t[old[hit]]
                 cstate[k] = state.contact_state[old[hit]]
     return dataclasses.replace(
-        state, positions=pos, pair_i=pi, pair_j=pj, shift=sh, xi_t=xi_t, contact_state=cstate,
-        disp_na=np.zeros_like(pos), strain_rebuild=state.strain,
+        state,
+        positions=pos,
+        pair_i=pi,
+        pair_j=pj,
+        shift=sh,
+        xi_t=xi_t,
+        contact_state=cstate,
+        disp_na=np.zeros_like(pos),
+        strain_rebuild=state.strain,
     )

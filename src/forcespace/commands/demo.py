@@ -1,0 +1,86 @@
+"""``forcespace demo [--root DIR]``: the built-in demo study, end to end, then its report.
+
+Copies the shipped ``demo`` study file (or ``--study NAME``: ``tiny``, ``paper``) to
+``<root>/study.toml``, runs every stage at every state point with
+:func:`forcespace.study.runner.run_study` (skipping finished tasks, so an
+interrupted demo resumes), builds the report with
+:func:`forcespace.report.build_report` and prints where it is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from pathlib import Path
+
+from forcespace.errors import ParameterError
+
+NAME = "demo"
+HELP = "run the built-in demo study end to end (about 10 minutes on 2 cores) and build its report"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``forcespace demo``."""
+    parser.add_argument(
+        "--root",
+        type=Path,
+        default=Path("forcespace-demo"),
+        help="folder for results/ and report/ (default: ./forcespace-demo)",
+    )
+    parser.add_argument(
+        "--study", default="demo", help="shipped study to run: demo (default), tiny or paper"
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        help="'serial', 'local' (a local Dask cluster; default) or a dask.distributed address",
+    )
+    parser.add_argument("--workers", type=int, default=None, help="local workers (default: cores)")
+    parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+
+def prepare_root(root: Path, study_file: Path) -> Path:
+    """Copy ``study_file`` to ``<root>/study.toml``; refuse a folder of another study."""
+    root.mkdir(parents=True, exist_ok=True)
+    copy = root / "study.toml"
+    text = study_file.read_text(encoding="utf-8")
+    if copy.is_file() and copy.read_text(encoding="utf-8") != text:
+        raise ParameterError(
+            f"{copy} holds another study; choose another --root or remove that folder"
+        )
+    if not copy.is_file():
+        shutil.copyfile(study_file, copy)
+    return copy
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo study, build its report, print one line."""
+    from forcespace.progress import tqdm_progress
+    from forcespace.report import build_report
+    from forcespace.studies import study_path
+    from forcespace.study.config import load_study
+    from forcespace.study.pipeline import PIPELINE, REGISTRY
+    from forcespace.study.runner import run_study
+
+    root = args.root.resolve()
+    copy = prepare_root(root, study_path(args.study))
+    study = load_study(copy, registry=REGISTRY)
+    progress, close = (None, None) if args.no_progress else tqdm_progress(study.name)
+    try:
+        outcome = run_study(
+            study,
+            PIPELINE,
+            root,
+            scheduler=args.scheduler,
+            progress=progress,
+            n_workers=args.workers,
+        )
+    finally:
+        if close is not None:
+            close()
+    index = build_report(root, copy)
+    print(
+        f"{study.name}: {len(outcome.computed)} tasks computed, {len(outcome.skipped)} already "
+        f"done; report: {index}"
+    )
+    return 0

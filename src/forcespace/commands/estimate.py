@@ -1,0 +1,39 @@
+"""``forcespace estimate STUDY.toml``: the expected cost of a study, per stage, in core-hours.
+
+A thin layer over :func:`forcespace.estimate.estimate_study`; rates are measured
+on first use (about a minute) and cached (``--remeasure`` measures again,
+``--rates FILE`` uses another cache file).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+NAME = "estimate"
+HELP = "print the expected cost of a study (core-hours per stage) from measured rates"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``forcespace estimate``."""
+    parser.add_argument("study", type=Path, help="the study file (TOML)")
+    parser.add_argument("--rates", type=Path, default=None, help="rates cache file (JSON)")
+    parser.add_argument("--remeasure", action="store_true", help="measure the rates again")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the study and the rates, print the per-stage table and the total."""
+    from forcespace.estimate import estimate_study, load_rates
+    from forcespace.study.config import load_study
+    from forcespace.study.pipeline import REGISTRY
+
+    study = load_study(args.study, registry=REGISTRY)
+    rates = load_rates(args.rates, remeasure=args.remeasure)
+    estimate = estimate_study(study, rates)
+    print(
+        f"{study.name}: {len(study.grid)} state points; rates measured {rates.measured} "
+        f"on {rates.machine}"
+    )
+    for line in estimate.lines():
+        print(line)
+    return 0

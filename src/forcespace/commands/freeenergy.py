@@ -1,0 +1,80 @@
+"""``forcespace freeenergy POTENTIAL.h5 -o curve.h5``: stage 6 for one state point.
+
+A thin layer over :func:`forcespace.freeenergy.curve.free_energy`. The potential is a
+saved :class:`~forcespace.potential.model.EffectivePotential`. Parameters come from
+``--params`` (a TOML file whose keys are fields of
+:class:`~forcespace.freeenergy.curve.FreeEnergyParams`, at top level or under a
+``[freeenergy]`` table) and the flags below, which override it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from forcespace.errors import DataFormatError
+
+NAME = "freeenergy"
+HELP = "free energy f(mu) and mu* of one state point (paper's, mechanical and NPT estimators)"
+
+_FLAGS = ("n_v", "f_p_star", "calibrate_mu", "calibrate_with", "sigma", "n_sweeps",
+          "npt_sweeps", "seed")  # fmt: skip
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``forcespace freeenergy``."""
+    parser.add_argument("potential", type=Path, help="EffectivePotential result file (.h5)")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
+    parser.add_argument("--params", type=Path, default=None, help="TOML file of FreeEnergyParams")
+    parser.add_argument("--n-v", type=int, default=None, help="physical N_v (3000)")
+    parser.add_argument("--f-p-star", type=float, default=None, help="f_p* (6.5e-4)")
+    parser.add_argument("--calibrate-mu", type=float, default=None, help="fit f_p* to this mu*")
+    parser.add_argument("--calibrate-with", default=None, help="mechanical | npt | paper")
+    parser.add_argument("--estimators", default=None, help="comma list: mechanical,npt,paper")
+    parser.add_argument("--sigma", type=float, default=None, help="tiling box sigma (15)")
+    parser.add_argument("--n-sweeps", type=int, default=None, help="NVT sweeps per node (1000)")
+    parser.add_argument("--npt-sweeps", type=int, default=None, help="NPT sweeps (4000)")
+    parser.add_argument("--seed", type=int, default=None, help="random seed (0)")
+    parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+
+def _table(path: Path | None) -> dict[str, Any]:
+    if path is None:
+        return {}
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise DataFormatError(f"{path}: cannot read TOML ({exc})") from exc
+    return dict(data.get("freeenergy", data))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute, save and summarize the free-energy curve."""
+    from forcespace.freeenergy.curve import FreeEnergyParams, free_energy
+    from forcespace.io.hdf5 import load_result
+    from forcespace.potential.model import EffectivePotential
+    from forcespace.progress import tqdm_progress
+
+    table = _table(args.params)
+    for flag in _FLAGS:
+        value = getattr(args, flag)
+        if value is not None:
+            table[flag] = value
+    if args.estimators is not None:
+        table["estimators"] = [e.strip() for e in args.estimators.split(",") if e.strip()]
+    params = FreeEnergyParams.from_mapping(table)
+    potential = load_result(args.potential, EffectivePotential)
+    progress, close = (None, lambda: None) if args.no_progress else tqdm_progress("freeenergy")
+    try:
+        curve = free_energy(potential, params, progress)
+    finally:
+        close()
+    curve.save(args.output)
+    others = ", ".join(f"{k} {m:.4f}+-{e:.1g}" for k, (m, e) in curve.estimates().items())
+    print(
+        f"mu* = {curve.mu_star:.4f} +- {curve.mu_star_err:.2g} ({curve.method}; {others}), "
+        f"f_p* = {curve.f_p_star:.4g}, saved {args.output}"
+    )
+    return 0

@@ -1,0 +1,88 @@
+"""``forcespace mc POTENTIAL.h5 -o mc.h5``: stage 5, Monte Carlo of the vertex gas.
+
+A thin layer over :func:`forcespace.montecarlo.sample.monte_carlo`. ``POTENTIAL``
+is an EffectivePotential result file, or one of the analytic test potentials
+``zero``, ``hard_core``. Parameters come from ``--params`` (a TOML file of
+:class:`~forcespace.montecarlo.sample.MonteCarloParams` fields, at top level or under
+``[montecarlo]``) and the flags, which override it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from forcespace.errors import DataFormatError
+
+NAME = "mc"
+HELP = "Metropolis Monte Carlo of the vertex gas in the tiling box (stage 5)"
+
+_FLAGS = (
+    "n_vertices", "ensemble", "mu_init", "f_p_star", "sigma", "n_sweeps", "n_tune_sweeps",
+    "pair_counting", "record_every", "n_saved_frames", "seed",
+)  # fmt: skip
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``forcespace mc``."""
+    parser.add_argument("potential", help="EffectivePotential file (.h5), or 'zero', 'hard_core'")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
+    parser.add_argument("--params", type=Path, default=None, help="TOML file of MonteCarloParams")
+    parser.add_argument("--n-vertices", type=int, default=None, help="N_v (3000)")
+    parser.add_argument("--ensemble", choices=("npt", "nvt"), default=None, help="npt or nvt")
+    parser.add_argument("--mu-init", type=float, default=None, help="initial / fixed mu")
+    parser.add_argument("--f-p-star", type=float, default=None, help="f_p* (6.5e-4)")
+    parser.add_argument("--sigma", type=float, default=None, help="Gamma_yy (15)")
+    parser.add_argument("--n-sweeps", type=int, default=None, help="production sweeps")
+    parser.add_argument("--n-tune-sweeps", type=int, default=None, help="tuning sweeps")
+    parser.add_argument("--pair-counting", choices=("once", "seed_double"), default=None)
+    parser.add_argument("--record-every", type=int, default=None, help="sweeps between records")
+    parser.add_argument("--n-saved-frames", type=int, default=None, help="saved configurations")
+    parser.add_argument("--seed", type=int, default=None, help="random seed")
+    parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+
+
+def _table(path: Path | None) -> dict[str, Any]:
+    if path is None:
+        return {}
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise DataFormatError(f"{path}: cannot read TOML ({exc})") from exc
+    return dict(data.get("montecarlo", data))
+
+
+def _potential(spec: str) -> Any:
+    from forcespace.potential import analytic
+    from forcespace.potential.model import EffectivePotential
+
+    if spec == "zero":
+        return analytic.zero_potential()
+    if spec == "hard_core":
+        return analytic.hard_core_potential()
+    return EffectivePotential.load(spec)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the chain, save the result, print one line."""
+    from forcespace.montecarlo.sample import MonteCarloParams, monte_carlo
+    from forcespace.progress import tqdm_progress
+
+    mapping = _table(args.params)
+    mapping.update({k: getattr(args, k) for k in _FLAGS if getattr(args, k) is not None})
+    params = MonteCarloParams.from_mapping(mapping)
+    potential = _potential(args.potential)
+    callback, close = (None, lambda: None) if args.no_progress else tqdm_progress("mc")
+    try:
+        result = monte_carlo(potential, params, progress=callback)
+    finally:
+        close()
+    path = result.save(args.output)
+    print(
+        f"{path}: {params.ensemble} N_v={params.n_vertices}, <mu> = {result.mu.mean():.4f},"
+        f" <U>/N = {result.energy.mean() / params.n_vertices:.4g},"
+        f" acceptance {result.vertex_acceptance:.2f} / {result.box_acceptance:.2f}"
+    )
+    return 0

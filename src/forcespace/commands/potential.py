@@ -1,0 +1,44 @@
+"""``forcespace potential G2.h5 -o potential.h5``: stage 4, the effective potential from g2.
+
+A thin layer over :func:`forcespace.potential.invert.effective_potential`; the
+flags override the defaults of :class:`~forcespace.potential.invert.PotentialParams`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+NAME = "potential"
+HELP = "effective pair potential V = F_c (V2 + V_HC) from a pair correlation (stage 4)"
+
+_FLAGS = ("h_hc", "h_co", "smoothing_bins", "min_counts", "v2_clip")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``forcespace potential``."""
+    parser.add_argument("input", type=Path, help="PairCorrelation result file (.h5)")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
+    parser.add_argument("--h-hc", type=float, default=None, help="hard-core scale (0.02)")
+    parser.add_argument("--h-co", type=float, default=None, help="Fermi cut-off centre (10)")
+    parser.add_argument("--smoothing-bins", type=float, default=None, help="g2 smoothing (1 bin)")
+    parser.add_argument("--min-counts", type=int, default=None, help="low-count threshold (20)")
+    parser.add_argument("--v2-clip", type=float, default=None, help="|V2| clip if low counts (5)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the g2, invert it, save the potential, print one line."""
+    from forcespace.io.hdf5 import load_result
+    from forcespace.potential.invert import PotentialParams, effective_potential
+
+    overrides = {k: getattr(args, k) for k in _FLAGS if getattr(args, k) is not None}
+    params = PotentialParams.from_mapping(overrides)
+    pc = load_result(args.input)
+    potential = effective_potential(pc, params)
+    path = potential.save(args.output)
+    v2 = potential.v2
+    print(
+        f"{path}: V2 on {v2.shape[0]}x{v2.shape[1]} bins, range [{v2.min():.3g}, {v2.max():.3g}],"
+        f" cut-off {potential.cutoff:.3g}"
+    )
+    return 0

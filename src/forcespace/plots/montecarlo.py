@@ -1,0 +1,67 @@
+"""Figures of stage 5: the MC g2 beside the data g2 (seed Fig. 2c), mu trajectory and histogram."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+
+__all__ = ["plot_g2_comparison", "plot_mu_histogram", "plot_mu_trajectory"]
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots()
+    return ax
+
+
+def plot_mu_trajectory(run: Any, ax: Axes | None = None, **kw: Any) -> Axes:
+    """mu against production sweep."""
+    ax = _axes(ax)
+    ax.plot(run.sweep, run.mu, **kw)
+    ax.set_xlabel("sweep")
+    ax.set_ylabel(r"$\mu$")
+    return ax
+
+
+def plot_mu_histogram(run: Any, ax: Axes | None = None, bins: int = 40, **kw: Any) -> Axes:
+    """Normalized histogram of the sampled mu (ideal-gas optimum 0.3572 marked)."""
+    ax = _axes(ax)
+    ax.hist(run.mu, bins=bins, density=True, **kw)
+    ax.axvline(0.3572, color="k", ls="--", lw=0.8, label=r"ideal gas $\mu^*$")
+    ax.set_xlabel(r"$\mu$")
+    ax.set_ylabel(r"$P(\mu)$")
+    ax.legend()
+    return ax
+
+
+def plot_g2_comparison(
+    target: Any, sampled: Any, axes: Any = None, h_max: float = 5.0, **kw: Any
+) -> Any:
+    """Three panels: target g2, sampled g2, their difference (on the target's bins)."""
+    if axes is None:
+        import matplotlib.pyplot as plt
+
+        _, axes = plt.subplots(1, 3, figsize=(12, 4))
+    xe, ye = np.asarray(target.x_edges), np.asarray(target.y_edges)
+    g_t, g_s = np.asarray(target.g2), np.asarray(sampled.g2)
+    hi = float(np.nanpercentile(g_t, 99.5))
+    for ax, g, title in ((axes[0], g_t, "data"), (axes[1], g_s, "MC")):
+        mesh = ax.pcolormesh(xe, ye, g.T, vmin=0, vmax=hi, **kw)
+        ax.set_title(rf"$g_2$ ({title})")
+        ax.figure.colorbar(mesh, ax=ax)
+    d = g_s - g_t
+    lim = float(np.nanpercentile(np.abs(d), 99)) or 1.0
+    mesh = axes[2].pcolormesh(xe, ye, d.T, cmap="RdBu_r", vmin=-lim, vmax=lim)
+    axes[2].set_title(r"MC $-$ data")
+    axes[2].figure.colorbar(mesh, ax=axes[2])
+    for ax in axes:
+        ax.set_xlim(-h_max, h_max)
+        ax.set_ylim(-h_max, h_max)
+        ax.set_aspect("equal")
+        ax.set_xlabel(r"$h_x$")
+    axes[0].set_ylabel(r"$h_y$")
+    return axes

@@ -1,0 +1,60 @@
+"""Figures of stage 4: the effective potential (seed Fig. 2b).
+
+``plot_potential`` draws V on a Cartesian window (the tabulated potential evaluated by
+its own kernel, hard core included); ``plot_potential_cuts`` draws V along rays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.colors import TwoSlopeNorm
+
+__all__ = ["plot_potential", "plot_potential_cuts"]
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots()
+    return ax
+
+
+def plot_potential(
+    potential: Any, ax: Axes | None = None, h_max: float = 5.0, n: int = 201,
+    v_lim: float = 1.0, cmap: str = "RdBu_r", **kw: Any,
+) -> Axes:  # fmt: skip
+    """V(h_x, h_y) on [-h_max, h_max]^2, diverging colours clipped at +-``v_lim``."""
+    ax = _axes(ax)
+    x = np.linspace(-h_max, h_max, n)
+    hx, hy = np.meshgrid(x, x, indexing="ij")
+    v = potential.evaluate(np.stack([hx, hy], axis=-1))
+    v = np.clip(np.where(np.isfinite(v), v, v_lim), -v_lim, v_lim)
+    mesh = ax.pcolormesh(x, x, v.T, cmap=cmap, norm=TwoSlopeNorm(0.0, -v_lim, v_lim), **kw)
+    ax.figure.colorbar(mesh, ax=ax, label=r"$V(\vec h)$")
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$h_x$")
+    ax.set_ylabel(r"$h_y$")
+    return ax
+
+
+def plot_potential_cuts(
+    potential: Any, ax: Axes | None = None, angles_deg: Sequence[float] = (0, 45, 90, 135),
+    r_max: float | None = None, **kw: Any,
+) -> Axes:  # fmt: skip
+    """V along rays h = r (cos theta, sin theta) for a few angles theta."""
+    ax = _axes(ax)
+    r = np.linspace(0.05, r_max or potential.cutoff, 400)
+    for a in angles_deg:
+        t = np.deg2rad(a)
+        ax.plot(r, potential.evaluate(np.column_stack([r * np.cos(t), r * np.sin(t)])),
+                label=rf"$\theta = {a:g}^\circ$", **kw)  # fmt: skip
+    ax.axhline(0.0, color="0.5", lw=0.5)
+    ax.set_xlabel(r"$|\vec h|$")
+    ax.set_ylabel(r"$V$")
+    ax.legend()
+    return ax

@@ -1,0 +1,154 @@
+"""Figures of stage 7 (seed Fig. 4, SI viscosity figures, the DST flow diagram), from a FlowDiagram.
+
+Each function draws on ``ax`` (a new figure if None) and returns it; none is called
+by the computation.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from forcespace.rheology.diagram import FlowDiagram
+
+
+def _axes(ax: Any) -> Any:
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots()
+    return ax
+
+
+def plot_mu_star(fd: FlowDiagram, ax: Any = None) -> Any:
+    """Seed Fig. 4: mu*(sigma) per phi (points with errors, the interpolant as lines)."""
+    ax = _axes(ax)
+    for a, phi in enumerate(fd.phi):
+        pts = ax.errorbar(fd.sigma, fd.mu_star[a], yerr=fd.mu_star_err[a], fmt="o",
+                          label=f"$\\phi$={phi:.3f}")  # fmt: skip
+        ax.plot(fd.sigma_fine, fd.mu_fine[a], "-", color=pts[0].get_color())
+    ax.axhline(fd.mu_c, color="k", ls=":", lw=0.8, label=r"$\mu_c$")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$\sigma_{xy}/\sigma_0$")
+    ax.set_ylabel(r"$\mu^*$")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_dst_condition(fd: FlowDiagram, ax: Any = None, phi_index: int = -1) -> Any:
+    """Seed Fig. 4 inset: both sides of Eq. 8 against sigma at one phi; crossings = DST."""
+    ax = _axes(ax)
+    a = phi_index % fd.phi.size
+    ax.plot(fd.sigma_fine, fd.dst_lhs_fine[a], label=r"$(\sigma/\mu)|d\mu/d\sigma|$")
+    ax.plot(fd.sigma_fine, fd.dst_rhs_fine[a], label=r"$(\mu-\mu_c)/(\mu+\mu_c)$")
+    for r in fd.dst_roots[a][np.isfinite(fd.dst_roots[a])]:
+        ax.axvline(r, color="k", lw=0.6, ls="--")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$\sigma_{xy}/\sigma_0$")
+    ax.set_title(f"$\\phi$ = {fd.phi[a]:.3f}")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_viscosity(fd: FlowDiagram, ax: Any = None, simulation: bool = True) -> Any:
+    """SI viscosity figure: eta(sigma) per phi from the theory (lines), simulation (points)."""
+    ax = _axes(ax)
+    for a, phi in enumerate(fd.phi):
+        line = ax.plot(fd.sigma_fine, fd.eta_fine[a], "-", label=f"$\\phi$={phi:.3f}")
+        if simulation and fd.eta_sim is not None:
+            ax.plot(fd.sigma, fd.eta_sim[a], "o", color=line[0].get_color())
+    finite = fd.eta_fine[np.isfinite(fd.eta_fine)]
+    if finite.size:
+        ref = np.median(finite) * fd.sigma_fine / np.median(fd.sigma_fine)
+        ax.plot(fd.sigma_fine, ref, "k--", lw=0.8, label=r"$\eta \sim \sigma$")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\sigma_{xy}/\sigma_0$")
+    ax.set_ylabel(r"$\eta_r$")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_eta_vs_mu(fd: FlowDiagram, ax: Any = None) -> Any:
+    """SI figure: simulated eta_r against simulated mu with K mu (mu - mu_c)^-2."""
+    ax = _axes(ax)
+    if fd.eta_sim is None or fd.mu_sim is None:
+        raise ValueError("the diagram has no simulated eta and mu")
+    for a, phi in enumerate(fd.phi):
+        ax.plot(fd.mu_sim[a], fd.eta_sim[a], "o", label=f"$\\phi$={phi:.3f}")
+    mu_c = fd.mu_c_simulation if fd.mu_c_simulation is not None else fd.mu_c
+    k = fd.sim_law_prefactor if fd.sim_law_prefactor is not None else 1.0
+    hi = np.nanmax(fd.mu_sim)
+    mu = np.linspace(mu_c + 1e-3 * (hi - mu_c), hi, 200)
+    ax.plot(
+        mu, k * mu / (mu - mu_c) ** 2, "k-", label=rf"$\mu(\mu-\mu_c)^{{-2}}$, $\mu_c$={mu_c:.3f}"
+    )
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\mu$")
+    ax.set_ylabel(r"$\eta_r$")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_flow_curves(fd: FlowDiagram, ax: Any = None) -> Any:
+    """Flow curves gamma_dot(sigma) of the theory (lines) and the simulation (points)."""
+    ax = _axes(ax)
+    for a, phi in enumerate(fd.phi):
+        line = ax.plot(fd.gamma_dot_fine[a], fd.sigma_fine, "-", label=f"$\\phi$={phi:.3f}")
+        if fd.gamma_dot_sim is not None:
+            ax.plot(fd.gamma_dot_sim[a], fd.sigma, "o", color=line[0].get_color())
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\dot\gamma/\dot\gamma_0$")
+    ax.set_ylabel(r"$\sigma_{xy}/\sigma_0$")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_flow_diagram(fd: FlowDiagram, ax: Any = None) -> Any:
+    """DST flow diagram in (phi, sigma): theory, simulation and Wyart-Cates side by side."""
+    ax = _axes(ax)
+    pp = np.repeat(fd.phi[:, None], fd.sigma_fine.size, axis=1)
+    ss = np.repeat(fd.sigma_fine[None, :], fd.phi.size, axis=0)
+    ax.scatter(pp[fd.dst_region_fine], ss[fd.dst_region_fine], s=4, color="C0", alpha=0.3,
+               label="DST region (theory)")  # fmt: skip
+    for k in range(fd.dst_roots.shape[1]):
+        ax.errorbar(fd.phi, fd.dst_roots[:, k], yerr=np.nan_to_num(fd.dst_roots_err[:, k]),
+                    fmt="o", color="C0", label="theory" if k == 0 else None)  # fmt: skip
+        if fd.dst_roots_sim is not None:
+            ax.plot(fd.phi, fd.dst_roots_sim[:, k], "s", mfc="none", color="C1",
+                    label="simulation" if k == 0 else None)  # fmt: skip
+    if fd.dst_line_wc is not None and fd.phi_line is not None:
+        for k in range(fd.dst_line_wc.shape[1]):
+            ax.plot(fd.phi_line, fd.dst_line_wc[:, k], "-", color="C2",
+                    label="Wyart-Cates DST" if k == 0 else None)  # fmt: skip
+        if fd.sigma_sj_wc is not None:
+            ax.plot(fd.phi_line, fd.sigma_sj_wc, "--", color="C3", label="Wyart-Cates SJ")
+    jam = fd.jammed
+    if np.any(jam):
+        pj, sj = np.meshgrid(fd.phi, fd.sigma, indexing="ij")
+        ax.plot(pj[jam], sj[jam], "x", color="k", label=r"$\mu^* \leq \mu_c$")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\phi$")
+    ax.set_ylabel(r"$\sigma_{xy}/\sigma_0$")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_mu_comparison(fd: FlowDiagram, ax: Any = None) -> Any:
+    """mu* from the theory against mu from the simulations, with the diagonal."""
+    ax = _axes(ax)
+    if fd.mu_sim is None:
+        raise ValueError("the diagram has no simulated mu")
+    for a, phi in enumerate(fd.phi):
+        ax.errorbar(fd.mu_sim[a], fd.mu_star[a], yerr=fd.mu_star_err[a],
+                    xerr=None if fd.mu_sim_err is None else fd.mu_sim_err[a], fmt="o",
+                    label=f"$\\phi$={phi:.3f}")  # fmt: skip
+    lo = float(np.nanmin([np.nanmin(fd.mu_sim), np.nanmin(fd.mu_star)]))
+    hi = float(np.nanmax([np.nanmax(fd.mu_sim), np.nanmax(fd.mu_star)]))
+    ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
+    ax.set_xlabel(r"$\mu$ (simulation)")
+    ax.set_ylabel(r"$\mu^*$ (theory)")
+    ax.legend(fontsize="small")
+    return ax

@@ -1,0 +1,118 @@
+"""Write the report as one self-contained HTML page (PNGs inlined as base64 data URIs).
+
+The page holds, in order: the overview (study, grid, study-wide numbers), one
+section per stage (its figures, each with the paper's value, its provenance and
+its table), the list of figures that could not be drawn, every result file, the
+study file and the software versions. Every figure is also named by its file
+under ``figures/`` (``data-file`` attribute and caption), so a reader can find it.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from forcespace.report.figures import ReportFigure, Table
+
+__all__ = ["format_value", "render_html"]
+
+_STYLE = """
+body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
+h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;margin-top:2em}
+figure{display:inline-block;vertical-align:top;width:520px;margin:0 1em 2em 0}
+figure img{width:100%;border:1px solid #ddd}
+figcaption{font-size:.85em}
+.paper{background:#fff7e0;border-left:3px solid #e0a800;padding:.3em .6em;margin:.4em 0}
+table{border-collapse:collapse;font-size:.8em;margin:.4em 0}
+td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
+th{background:#f3f3f3}
+pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.8em}
+details{font-size:.8em}
+"""
+
+
+def format_value(value: Any) -> str:
+    """A table cell: floats to 6 significant digits, NaN as an empty cell."""
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, float) or hasattr(value, "dtype"):
+        try:
+            x = float(value)
+        except (TypeError, ValueError):
+            return html.escape(str(value))
+        if math.isnan(x):
+            return ""
+        return f"{x:.6g}"
+    return html.escape(str(value))
+
+
+def _table(table: Table) -> str:
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in table.columns)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{format_value(v)}</td>" for v in row) + "</tr>" for row in table.rows
+    )
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def _figure(fig: ReportFigure) -> str:
+    data = base64.b64encode(fig.png).decode("ascii")
+    file = f"figures/{fig.id}.png"
+    paper = f'<div class="paper">{html.escape(fig.paper)}</div>' if fig.paper else ""
+    table = _table(fig.table) if fig.table is not None else ""
+    keys = ", ".join(html.escape(k[:16]) for k in fig.keys)
+    return (
+        f'<figure id="{html.escape(fig.id)}">'
+        f'<img src="data:image/png;base64,{data}" alt="{html.escape(fig.title)}" '
+        f'data-file="{html.escape(file)}">'
+        f"<figcaption><b>{html.escape(fig.title)}</b> ({html.escape(file)}){paper}"
+        f"<details><summary>provenance: stage {html.escape(fig.stage)}, results {keys}</summary>"
+        f"<pre>{html.escape(fig.params)}</pre><p>full keys: "
+        f"{'<br>'.join(html.escape(k) for k in fig.keys)}</p></details>"
+        f"{table}</figcaption></figure>"
+    )
+
+
+def render_html(
+    *,
+    title: str,
+    overview: Table,
+    sections: Sequence[tuple[str, str, Sequence[ReportFigure]]],
+    skipped: Sequence[str],
+    results_table: Table,
+    study_text: str,
+    versions: Mapping[str, str],
+    notes: Sequence[str] = (),
+) -> str:
+    """The whole page; ``sections`` are ``(heading, intro, figures)``."""
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+        "<p>Figures regenerated from this study's own results, each beside the paper's "
+        "corresponding value where the paper gives one (Thomas, Ramola, Singh, Mari, Morris, "
+        "Chakraborty; METHODS.md section 8).</p>",
+        _table(overview),
+    ]
+    parts.extend(f"<p>{html.escape(n)}</p>" for n in notes)
+    for heading, intro, figures in sections:
+        if not figures:
+            continue
+        parts.append(f"<h2>{html.escape(heading)}</h2>")
+        if intro:
+            parts.append(f"<p>{html.escape(intro)}</p>")
+        parts.extend(_figure(f) for f in figures)
+    if skipped:
+        parts.append("<h2>Figures not drawn</h2><ul>")
+        parts.extend(f"<li>{html.escape(s)}</li>" for s in skipped)
+        parts.append("</ul>")
+    parts.append("<h2>Results</h2>")
+    parts.append(_table(results_table))
+    parts.append("<h2>Study file</h2>")
+    parts.append(f"<pre>{html.escape(study_text)}</pre>")
+    parts.append("<h2>Software</h2>")
+    parts.append(_table(Table(("package", "version"), tuple(versions.items()))))
+    parts.append("</body></html>")
+    return "\n".join(parts)

@@ -1,0 +1,95 @@
+"""The paper's numbers, stated beside the report's figures (METHODS.md section 8).
+
+Every value is from the seed paper (Thomas et al., main text and Supplemental
+Material) unless marked "derived" (METHODS.md 8 derives H, xi and I from the
+paper's fit parameters, and 0 decision 7 / section 0 item 7 the ideal-gas mu*).
+
+:data:`PAPER_TEXT` maps a summary column or figure id to one sentence;
+:data:`PAPER_POINT_VALUES` gives point-specific values, keyed by column, as
+``{(phi, sigma): value}``, shown in the tables beside the measured ones.
+
+>>> PAPER_POINT_VALUES["peak_height"][(0.76, 10.0)]
+45.352
+>>> paper_value("xi_hwhm", 0.76, 10)
+0.0595
+>>> paper_value("xi_hwhm", 0.78, 10) is None
+True
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["PAPER_POINT_VALUES", "PAPER_REFERENCE_LINES", "PAPER_TEXT", "paper_value"]
+
+PAPER_POINT_VALUES: dict[str, dict[tuple[float, float], float]] = {
+    "fit_c": {(0.76, 10.0): 5.17576},
+    "fit_a": {(0.76, 10.0): 0.438877},
+    "fit_b": {(0.76, 10.0): 43.8752},
+    "peak_height": {(0.76, 10.0): 45.352},
+    "xi_hwhm": {(0.76, 10.0): 0.0595},
+    "intensity": {(0.76, 10.0): 2.19693},
+}
+"""Point-specific values of the paper: the radial fit at phi = 0.76, sigma = 10 sigma0 (SI)."""
+
+PAPER_REFERENCE_LINES: dict[str, float] = {
+    "sigma_box": 15.0,
+    "n1_script": 0.0,
+}
+"""Columns for which the paper states one value for every state point (drawn as a line)."""
+
+PAPER_TEXT: dict[str, str] = {
+    "sigma_box": "Paper: sigma = Gamma_yy = -Gamma_xx = 15 'as observed' (units not stated); "
+    "forcespace fixes the force scale so that the mean Gamma_yy is 15 (decision 7), so this "
+    "checks the scaling, not the physics.",
+    "p_script": "Paper: the tiling pressure follows from Gamma_xx = -Gamma_yy = -15, i.e. "
+    "P-script = 15 at every state point (SI, 'Constraints on the stress').",
+    "n1_script": "Paper: N1-script ~ 0 at every state point (SI).",
+    "rho_v": "Paper: rho_v = N_v/A with N_v ~ 3000 vertices at N = 2000 (SI); it is the "
+    "ideal-gas pressure scale of the vertex gas.",
+    "n_v": "Paper: N_v ~ 3000 at N = 2000 (N_v/N ~ 1.5; LF_DEM frames give 1.33-1.48, "
+    "METHODS.md 10).",
+    "n_v_per_particle": "Paper: N_v ~ 3000 at N = 2000, N_v/N ~ 1.5 (METHODS.md 10 measured "
+    "1.33-1.48 on LF_DEM frames).",
+    "mu_sim": "Paper: mu decreases as phi increases and as sigma increases (main text, "
+    "Fig. 3); the lowest simulated mu is mu_c = 0.285.",
+    "mu_tiling": "The tiling box's own mu = Gamma_xy-script / P-script equals the simulated "
+    "mu up to the solvent's share (METHODS.md 0 item 1).",
+    "peak_height": "Paper (SI, phi = 0.76, sigma = 10): H = C(e^{1/a} - 1) = 45.352 "
+    "(derived from C = 5.17576, a = 0.438877).",
+    "xi_hwhm": "Paper (SI, phi = 0.76, sigma = 10): xi = 0.0595 (half-width at half-maximum, "
+    "although the SI calls it the FWHM).",
+    "intensity": "Paper (SI, phi = 0.76, sigma = 10): I = int_0^xi g2 dh = 2.19693 (derived).",
+    "theta_1": "Paper (main text, Fig. 2): the lobes of g2 rotate with sigma and phi; no "
+    "numbers are given.",
+    "theta_2": "Paper (main text, Fig. 2): the lobes of g2 rotate with sigma and phi; no "
+    "numbers are given.",
+    "mc_mu": "Paper: MC with displacement variance 1e-4, a box move every tenth step, "
+    "beta = 1; its g2 must overlay the data's (Fig. 2c).",
+    "mc_traces": "Paper (SI): N_MC = 25,000 (N_v = 1024) to 50,000 (N_v = 512) "
+    "configurations; epsilon settles after about 20,000.",
+    "mu_star_raw": "Ideal-gas limit (derived, METHODS.md 0 item 7): mu* = "
+    "(1 + 1/(f_p* sigma^2))^(-1/2) = 0.3572 at f_p* = 6.5e-4, sigma = 15.",
+    "mu_star": "Paper: f_p* = 6.5e-4, chosen so that mu*(phi = 0.80, sigma = 100) equals the "
+    "simulated mu there; mu* decreases with phi and sigma (Fig. 3).",
+    "mu_comparison": "Paper (Fig. 3): theory and simulation agree by construction at "
+    "(0.80, 100) and follow the same trends elsewhere.",
+    "viscosity": "Paper (Fig. 4a): eta = K mu (mu - mu_c)^-2 with mu_c = mu*(0.80, 100) "
+    "reproduces the simulated flow curves and their thickening.",
+    "eta_mu": "Paper: mu_c = 0.285 (the lowest simulated mu) for the eta-mu plot; "
+    "eta ~ mu (mu - mu_c)^-2.",
+    "flow_diagram": "Paper (Fig. 4b): two DST roots for 0.785 <= phi <= 0.8 with "
+    "mu_c = mu*(0.80, 100).",
+    "eta_r": "Paper (SI): LF_DEM 2D monolayer, N = 2000, relative viscosity including the solvent.",
+    "frictional_fraction": "Wyart-Cates: the frictional fraction rises from 0 to 1 across "
+    "the thickening stress (main text).",
+}
+"""One sentence per summary column or figure id: what the paper says about it."""
+
+
+def paper_value(column: str, phi: float, sigma: float) -> float | None:
+    """The paper's value of ``column`` at (phi, sigma), or ``None`` if it gives none."""
+    for (p, s), value in PAPER_POINT_VALUES.get(column, {}).items():
+        if math.isclose(p, phi, abs_tol=1e-9) and math.isclose(s, sigma, rel_tol=1e-9):
+            return value
+    return None

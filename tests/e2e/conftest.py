@@ -1,0 +1,37 @@
+"""The tiny study, run once per test session, shared by the end-to-end tests.
+
+``tiny_root`` is a finished study folder (results/ and report/) made by the CLI
+exactly as a user would (``forcespace run`` then ``forcespace report``); tests that
+damage a study work on a copy (``study_copy``).
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from forcespace.cli import main
+from forcespace.studies import study_path
+
+
+@pytest.fixture(scope="session")
+def tiny_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished tiny study with its report."""
+    root = tmp_path_factory.mktemp("tiny") / "study"
+    root.mkdir()
+    study = root / "study.toml"
+    shutil.copyfile(study_path("tiny"), study)
+    args = ["run", str(study), "--root", str(root), "--scheduler", "serial", "--no-progress"]
+    assert main(args) == 0
+    assert main(["report", str(root)]) == 0
+    return root
+
+
+@pytest.fixture
+def study_copy(tiny_root: Path, tmp_path: Path) -> Path:
+    """A copy of the finished tiny study (results and study file, no report)."""
+    root = tmp_path / "copy"
+    shutil.copytree(tiny_root, root, ignore=shutil.ignore_patterns("report"))
+    return root

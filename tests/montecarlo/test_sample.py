@@ -1,0 +1,161 @@
+"""Monte Carlo of the vertex gas: exact ensembles and reproducibility (METHODS.md 5.2, 5.5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from forcespace.errors import ParameterError
+from forcespace.montecarlo import (
+    MonteCarloParams,
+    MonteCarloRun,
+    box_area,
+    box_area_derivative,
+    du_dmu,
+    monte_carlo,
+    mu_of_area,
+    total_energy,
+)
+from forcespace.potential import gaussian_potential, hard_disk_potential, zero_potential
+
+
+def thinned(x: np.ndarray, every: int) -> np.ndarray:
+    return x[::every]
+
+
+def chi2_against(samples: np.ndarray, cdf, n_bins: int = 12) -> float:
+    """p-value of a chi-square test of ``samples`` in bins of equal expected probability."""
+    u = cdf(samples)
+    observed = np.bincount(np.minimum((u * n_bins).astype(int), n_bins - 1), minlength=n_bins)
+    expected = np.full(n_bins, len(samples) / n_bins)
+    return float(stats.chisquare(observed, expected).pvalue)
+
+
+def test_ideal_gas_area_follows_the_gamma_law():
+    """V = 0, NPT: P(A) ~ A^N exp(-N f A), i.e. Gamma(N + 1, scale 1/(N f))."""
+    n, f = 10, 6.5e-4
+    params = MonteCarloParams(
+        n_vertices=n, f_p_star=f, mu_init=0.35, n_sweeps=12_000, n_tune_sweeps=400,
+        box_move_every=1, record_every=1, mu_step=0.05, seed=11,
+    )  # fmt: skip
+    run = monte_carlo(zero_potential(), params)
+    assert 0.2 < run.box_acceptance < 0.7
+    law = stats.gamma(a=n + 1, scale=1.0 / (n * f))
+    samples = thinned(run.area, 8)
+    assert chi2_against(samples, law.cdf) > 1e-3
+    # the mean (N+1)/(N f) within 4 standard errors of the thinned samples
+    assert abs(samples.mean() - (n + 1) / (n * f)) < 4 * law.std() / np.sqrt(len(samples))
+    assert np.all(run.energy == 0.0) and np.all(run.du_dmu == 0.0)
+
+
+def test_ideal_gas_mu_mode_at_the_seed_size():
+    """N = 3000: the mu distribution peaks at mu* = (1 + 1/(f sigma^2))^-1/2 = 0.3572."""
+    n, f, sigma = 3000, 6.5e-4, 15.0
+    mu_grid = np.linspace(0.33, 0.385, 20001)
+    area = sigma**2 * (1 / mu_grid**2 - 1)
+    log_p = n * np.log(area) - n * f * area + np.log(2 * sigma**2 / mu_grid**3)
+    mode = mu_grid[np.argmax(log_p)]
+    assert mode == pytest.approx(0.3572, abs=2e-4)
+    p = np.exp(log_p - log_p.max())
+    mean_exact = np.sum(mu_grid * p) / np.sum(p)
+    params = MonteCarloParams(
+        n_vertices=n, f_p_star=f, mu_init=0.3, n_sweeps=1500, n_tune_sweeps=300,
+        box_move_every=1, record_every=1, mu_step=0.003, seed=3,
+    )  # fmt: skip
+    run = monte_carlo(zero_potential(), params)
+    mu = run.mu
+    sd = np.sqrt(np.sum((mu_grid - mean_exact) ** 2 * p) / np.sum(p))
+    assert mu.std() == pytest.approx(sd, rel=0.25)
+    n_eff = len(mu) / 10  # generous: tau_int of the tuned box walk is a few moves
+    assert abs(mu.mean() - mean_exact) < 4 * sd / np.sqrt(n_eff)
+    assert abs(mu_of_area(1 / f, sigma) - 0.3572) < 5e-5
+
+
+def _two_body_run(potential, f, mu_bounds, seed):
+    params = MonteCarloParams(
+        n_vertices=2, f_p_star=f, mu_init=0.3, mu_min=mu_bounds[0], mu_max=mu_bounds[1],
+        n_sweeps=40_000, n_tune_sweeps=500, box_move_every=1, record_every=1,
+        vertex_step=5.0, mu_step=0.05, seed=seed,
+    )  # fmt: skip
+    return monte_carlo(potential, params)
+
+
+def _area_cdf(b, f, mu_bounds, sigma=15.0):
+    """CDF of P(A) ~ A (A - B) exp(-2 f A) on the A range of (mu_min, mu_max)."""
+    a_lo, a_hi = box_area(mu_bounds[1], sigma), box_area(mu_bounds[0], sigma)
+    grid = np.linspace(a_lo, a_hi, 20001)
+    dens = grid * (grid - b) * np.exp(-2 * f * (grid - a_lo))
+    cdf = np.concatenate([[0], np.cumsum(0.5 * (dens[1:] + dens[:-1]) * np.diff(grid))])
+    cdf /= cdf[-1]
+    return lambda a: np.interp(a, grid, cdf)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("potential", "b_exact"),
+    [
+        (hard_disk_potential(12.0), np.pi * 12.0**2),
+        (gaussian_potential(10.0, 6.0, 12.5), None),
+    ],
+    ids=["hard_disk", "gaussian"],
+)
+def test_two_vertices_sample_the_exact_area_law(potential, b_exact):
+    """N = 2: exp(-epsilon(A)) = 1 - B/A with B = int (1 - exp(-V)) d^2h (hard disk: pi d^2).
+
+    mu is kept in (0.2, 0.45) so that the cut-off stays below half the shortest box
+    vector (one image of the partner, no self-images): then the law is exact.
+    """
+    f, bounds = 5e-4, (0.2, 0.45)
+    if b_exact is None:  # quadrature of the tabulated potential itself
+        r = np.linspace(0, potential.cutoff, 4001)[1:]
+        theta = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+        dh = np.stack([np.outer(r, np.cos(theta)), np.outer(r, np.sin(theta))], axis=-1)
+        integrand = (1 - np.exp(-potential.evaluate(dh))).mean(axis=1) * 2 * np.pi * r
+        b = float(np.trapezoid(integrand, r))
+    else:
+        b = b_exact
+    run = _two_body_run(potential, f, bounds, seed=5)
+    samples = thinned(run.area, 10)
+    assert chi2_against(samples, _area_cdf(b, f, bounds)) > 1e-3
+    # and the law without the interaction (B = 0) is rejected: the test has power
+    assert chi2_against(samples, _area_cdf(0.0, f, bounds)) < 1e-3
+
+
+def test_nvt_keeps_the_box_and_records_du_dmu():
+    v = gaussian_potential(1.0, 1.0, 4.0)
+    params = MonteCarloParams(
+        n_vertices=300, ensemble="nvt", mu_init=0.5, n_sweeps=20, n_tune_sweeps=5,
+        record_every=5, n_saved_frames=2, seed=2,
+    )  # fmt: skip
+    run = monte_carlo(v, params)
+    assert np.all(run.mu == 0.5) and np.isnan(run.box_acceptance)
+    assert run.du_dmu[-1] == pytest.approx(du_dmu(run.final_s, 0.5, 15.0, v), rel=1e-10)
+    assert run.energy[-1] == pytest.approx(total_energy(run.final_s, 0.5, 15.0, v), rel=1e-10)
+    assert run.heights.shape == (2, 300, 2) and run.lattices.shape == (2, 2, 2)
+    frame = run.frames()[-1]
+    assert np.linalg.det(frame.lattice) == pytest.approx(box_area(0.5))
+    assert abs(box_area_derivative(0.5)) > 0
+
+
+def test_reproducible_and_saved(tmp_path):
+    v = gaussian_potential(1.0, 1.0, 4.0)
+    params = MonteCarloParams(n_vertices=100, n_sweeps=30, n_tune_sweeps=10, box_move_every=2,
+                              record_every=3, seed=9)  # fmt: skip
+    a, b = monte_carlo(v, params), monte_carlo(v, params)
+    np.testing.assert_array_equal(a.mu, b.mu)
+    np.testing.assert_array_equal(a.final_s, b.final_s)
+    c = monte_carlo(v, params.replace(seed=10))
+    assert not np.array_equal(a.final_s, c.final_s)
+    loaded = MonteCarloRun.load(a.save(tmp_path / "mc.h5"))
+    np.testing.assert_array_equal(loaded.energy, a.energy)
+    assert loaded.params == params
+
+
+def test_bad_parameters():
+    with pytest.raises(ParameterError, match="mu_init"):
+        MonteCarloParams(mu_init=1.2)
+    with pytest.raises(ParameterError, match="pair_counting"):
+        MonteCarloParams(pair_counting="twice")
+    with pytest.raises(ParameterError, match="initial_s"):
+        monte_carlo(zero_potential(), MonteCarloParams(n_vertices=3), initial_s=np.zeros((2, 2)))

@@ -1,0 +1,106 @@
+"""Physics of whole runs (slow): control consistency, rate independence, shear thickening.
+
+Sizes are cut to fit CI's budget (2 cores); the docstring of each test says what it runs.
+Statistical tolerances use block means over strain windows.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from forcespace.suspension.params import SuspensionParams
+from forcespace.suspension.run import simulate
+
+pytestmark = pytest.mark.slow
+
+
+def _blocks(rh, start, width):
+    """Time-weighted block means of (sigma_xy, rate, mu) over strain windows."""
+    out = []
+    edges = np.arange(start, rh.strain[-1] + 1e-12, width)
+    for a, b in itertools.pairwise(edges):
+        m = (rh.strain >= a) & (rh.strain < b)
+        if m.sum() < 3:
+            continue
+        w = rh.dt[m]
+        out.append(
+            (
+                np.sum(rh.sigma_xy[m] * w) / w.sum(),
+                np.sum(rh.shear_rate[m] * w) / w.sum(),
+                np.sum(rh.mu[m] * w) / w.sum(),
+            )
+        )
+    return np.array(out)
+
+
+def test_rate_control_reproduces_stress_control():
+    """N = 100, phi = 0.72, sigma = 5: a rate-controlled run at the mean rate of a
+    stress-controlled run has the imposed mean stress within 3 standard errors."""
+    common = dict(
+        n_particles=100,
+        phi=0.72,
+        sigma=5.0,
+        equilibration_strain=2.5,
+        n_snapshots=0,
+        record_interval=5,
+        disp_max=2e-3,
+        seed=4,
+    )
+    stress = simulate(SuspensionParams(**common))
+    b = _blocks(stress.rheology, 0.5, 0.25)
+    rate = float(b[:, 1].mean())
+    strained = simulate(SuspensionParams(**common, control="rate", shear_rate=rate))
+    c = _blocks(strained.rheology, 0.5, 0.25)
+    mean = c[:, 0].mean()
+    err = c[:, 0].std(ddof=1) / np.sqrt(len(c)) + 5.0 * b[:, 1].std(ddof=1) / rate / np.sqrt(len(b))
+    assert abs(mean - 5.0) < 3.0 * err + 0.02 * 5.0
+
+
+def test_frictionless_suspension_is_rate_independent():
+    """mu_f = 0, N = 100, phi = 0.74, sigma = 50 and 200 sigma0 (>> sigma0, k_n/sigma fixed):
+    the same relative viscosity within 3% (measured: 0.2%)."""
+    eta = []
+    for sigma in (50.0, 200.0):
+        p = SuspensionParams(
+            n_particles=100,
+            phi=0.74,
+            sigma=sigma,
+            mu_f=0.0,
+            kn=100.0 * sigma,
+            equilibration_strain=1.5,
+            n_snapshots=0,
+            record_interval=5,
+            disp_max=2e-3,
+            seed=5,
+        )
+        traj = simulate(p)
+        assert traj.rheology.n_frictional.max() == 0
+        eta.append(traj.rheology.mean_eta_r(0.5))
+    assert eta[1] == pytest.approx(eta[0], rel=0.03)
+
+
+def test_shear_thickening_at_phi_078():
+    """N = 500, phi = 0.78, sigma = 1 and 100 sigma0, 0.6 strain each (mean over 0.3-0.6),
+    disp_max = 2e-3: eta_r rises more than tenfold, mu falls, overlaps stay <= 3% a."""
+    res = {}
+    for sigma in (1.0, 100.0):
+        p = SuspensionParams(
+            n_particles=500,
+            phi=0.78,
+            sigma=sigma,
+            equilibration_strain=0.6,
+            n_snapshots=1,
+            record_interval=20,
+            disp_max=2e-3,
+            seed=1,
+        )
+        traj = simulate(p)
+        rh = traj.rheology
+        steady = rh.strain >= 0.3
+        res[sigma] = (rh.mean_eta_r(0.3), float(np.mean(rh.mu[steady])), traj.max_overlap)
+    assert res[100.0][0] > 10.0 * res[1.0][0]
+    assert res[100.0][1] < res[1.0][1]
+    assert res[1.0][2] <= 0.03 and res[100.0][2] <= 0.03
