@@ -3,10 +3,11 @@
 Workload (the seed's): N_v = 3000 uniform vertices in the tiling box at mu = 0.30,
 sigma = 15 (A = 2275), 200 frames, default CorrelationParams (window |h| <= 12,
 bins 0.1, radial and lobe histograms too). References measured in the same run on
-the same cores: freud's PMFTXY (METHODS.md 7.3 recipe; 2D histogram only) and the
-plain NumPy implementation ``count_frame_numpy``, each on a few frames.
+the same cores: freud's PMFTXY (METHODS.md 7.3 recipe; 2D histogram only), timed
+frame by frame interleaved with forcespace's kernel (which also fills the radial and
+angular histograms), and the plain NumPy implementation ``count_frame_numpy``.
 
-    python benchmarks/bench_correlation.py [--frames 200] [--n-v 3000] [--ref-frames 5]
+    python benchmarks/bench_correlation.py [--frames 200] [--n-v 3000] [--ref-frames 10]
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numba
 import numpy as np
 
 from forcespace.correlation.g2 import CorrelationParams, pair_correlation
-from forcespace.correlation.histogram import count_frame_numpy
+from forcespace.correlation.histogram import count_frame, count_frame_numpy
 from forcespace.geometry.box import PeriodicCell
 
 
@@ -44,7 +45,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=200)
     ap.add_argument("--n-v", type=int, default=3000)
-    ap.add_argument("--ref-frames", type=int, default=5)
+    ap.add_argument("--ref-frames", type=int, default=10)
     args = ap.parse_args()
     mu, sigma = 0.30, 15.0
     lattice = np.array([[-sigma, sigma / mu], [-sigma / mu, sigma]])
@@ -69,18 +70,26 @@ def main() -> None:
     except ImportError:
         print("freud: not installed, skipped")
     else:
+        # interleaved per-frame timings: a fair ratio even while the load fluctuates
         freud.parallel.set_num_threads(threads)
-        pmft = freud.pmft.PMFTXY(params.h_max, params.h_max, params.binning().nx)
+        binning = params.binning()
+        pmft = freud.pmft.PMFTXY(params.h_max, params.h_max, binning.nx)
         freud_frame(pmft, freud, frames[0].heights, lattice)
-        t0 = time.perf_counter()
+        t_ours = t_freud = 0.0
         for f in frames[: args.ref_frames]:
+            t0 = time.perf_counter()
+            count_frame(f.heights, lattice, binning, threads)
+            t1 = time.perf_counter()
             freud_frame(pmft, freud, f.heights, lattice)
-        t_freud = (time.perf_counter() - t0) / args.ref_frames
+            t2 = time.perf_counter()
+            t_ours += t1 - t0
+            t_freud += t2 - t1
+        t_ours /= args.ref_frames
+        t_freud /= args.ref_frames
         print(
             f"freud PMFTXY: {1e3 * t_freud:.1f} ms/frame ({threads} threads): "
-            f"{pairs / t_freud:.3g} pairs/s; forcespace is {t_freud * args.frames / ours:.2f}x "
-            f"faster (200 frames: freud {t_freud * 200:.1f} s, forcespace "
-            f"{ours * 200 / args.frames:.1f} s)"
+            f"{pairs / t_freud:.3g} pairs/s; forcespace kernel on the same frames, interleaved: "
+            f"{1e3 * t_ours:.1f} ms/frame, {t_freud / t_ours:.2f}x faster than freud"
         )
 
     binning = params.binning()

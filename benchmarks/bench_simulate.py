@@ -75,13 +75,65 @@ def bench(n: int, steps: int, warmup_strain: float, solver: str) -> dict:
     }
 
 
+def _positions_at(state, engine, integrator: str, strain: float) -> np.ndarray:
+    """Positions at ``strain`` (linear interpolation between the two last steps).
+
+    The skin is large enough that the Verlet list (and so the unwrapped frame) never
+    changes over the short strain.
+    """
+    from forcespace.suspension.step import step_forward
+
+    while True:
+        new = step_forward(state, engine.evaluate(state), engine, integrator)
+        if new.pair_i is not state.pair_i:
+            raise RuntimeError("Verlet list rebuilt: increase the skin")
+        if new.strain >= strain:
+            w = (strain - state.strain) / (new.strain - state.strain)
+            return (1 - w) * state.positions + w * new.positions
+        state = new
+
+
+def accuracy(n: int, disp_maxes: list[float], strain: float) -> None:
+    """rms position error at a fixed strain against a fine predictor-corrector reference."""
+    from dataclasses import replace
+
+    base = SuspensionParams(n_particles=n, phi=0.76, sigma=10.0, skin=5.0)
+    x, r, side = random_configuration(n, 0.76, np.random.default_rng(2))
+    m0 = Model.from_params(base)
+    start = initial_state(x, r, (side, side), m0)
+    engine = Engine(m0, "qdldl")
+    for _ in range(300):  # form contacts first
+        start = advance(start, engine.evaluate(start), m0)
+    start = replace(start, strain=0.0, strain_rebuild=0.0, disp_na=np.zeros_like(start.disp_na))
+
+    def run(integrator: str, disp_max: float) -> tuple[np.ndarray, float]:
+        m = Model.from_params(base.replace(disp_max=disp_max))
+        eng = Engine(m, "qdldl")
+        t0 = time.perf_counter()
+        pos = _positions_at(start, eng, integrator, strain)
+        return pos, time.perf_counter() - t0
+
+    ref, _ = run("predictor_corrector", min(disp_maxes) / 4)
+    for integ in ("euler", "predictor_corrector"):
+        for d in disp_maxes:
+            pos, sec = run(integ, d)
+            err = float(np.sqrt(np.mean(np.sum((pos - ref) ** 2, axis=1))))
+            print(f"  {integ:>19s} disp_max={d:.0e}: rms position error {err:.2e} a "
+                  f"after strain {strain} ({sec:.1f} s)")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[500, 2000])
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--warmup-strain", type=float, default=0.05)
     ap.add_argument("--solver", default="auto")
+    ap.add_argument("--accuracy", action="store_true", help="Euler vs predictor-corrector")
     args = ap.parse_args()
+    if args.accuracy:
+        print("accuracy, N=100, phi=0.76, sigma=10 (reference: predictor-corrector, fine dt)")
+        accuracy(100, [5e-4, 1e-3, 2e-3, 4e-3], 0.02)
+        return
     for n in args.sizes:
         b = bench(n, args.steps, args.warmup_strain, args.solver)
         ref = LFDEM_SECONDS_PER_STRAIN.get(n)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from forcespace.correlation.g2 import CorrelationParams
 from forcespace.correlation.histogram import count_frame, count_frame_numpy, frame_arrays
@@ -125,3 +127,23 @@ def test_counts_are_exactly_centrosymmetric() -> None:
     fc = count_frame(*frame_arrays(frame), SMALL.binning(), 2)
     np.testing.assert_array_equal(fc.counts, fc.counts[::-1, ::-1])
     assert np.all(fc.radial % 2 == 0) and np.all(fc.angular % 2 == 0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    a1=st.tuples(st.floats(2.0, 12.0), st.floats(-6.0, 6.0)),
+    a2=st.tuples(st.floats(-30.0, 30.0), st.floats(2.0, 12.0)),
+    n=st.integers(2, 25),
+    h_half_bins=st.integers(3, 16),
+    seed=st.integers(0, 2**31 - 1),
+)
+def test_kernel_matches_oracle_for_random_cells(a1, a2, n, h_half_bins, seed) -> None:
+    lat = np.column_stack([a1, a2])
+    if np.linalg.det(lat) < 1.0:
+        return
+    params = SMALL.replace(
+        h_max=0.5 * h_half_bins, radial_max=0.5 * h_half_bins, lobe_r_max=0.5 * h_half_bins
+    )
+    frame = ideal_gas(np.random.default_rng(seed), n, lat)
+    h, lt = frame_arrays(frame)
+    _equal(count_frame(h, lt, params.binning(), 2), count_frame_numpy(h, lt, params.binning()))

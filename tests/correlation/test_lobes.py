@@ -55,3 +55,18 @@ def test_planted_lobes_are_recovered_within_bootstrap_errors() -> None:
     assert np.isfinite(lob.theta_1_err) and 0 < lob.theta_1_err < 5
     assert abs(lob.theta_1 - 30.0) < max(4 * lob.theta_1_err, 1.5)
     assert abs(lob.theta_2 - 120.0) < max(4 * lob.theta_2_err, 2.0)
+
+
+def test_single_lobe_gives_nan_second_angle_without_warnings() -> None:
+    import warnings
+
+    edges = np.linspace(0, np.pi, 37)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    rng = np.random.default_rng(9)
+    prof = 1 + 0.3 * np.cos(2 * (centres - np.deg2rad(60)))
+    counts = rng.poisson(1e5 * prof, size=(6, centres.size))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        lob = lobe_angles(counts, np.ones(6), edges, 1.0, 2.0, 1, 30, 1)
+    assert lob.theta_1 == pytest.approx(60.0, abs=1.0) and np.isnan(lob.theta_2)
+    assert 0 < lob.theta_1_err < 1.0 and np.isnan(lob.theta_2_err)

@@ -14,7 +14,7 @@ import h5py
 import pytest
 
 from forcespace.cli import main
-from forcespace.report.load import open_study
+from forcespace.report.load import find_study_file, open_study
 from forcespace.studies import study_path
 
 from .helpers import folder_hashes
@@ -106,4 +106,6 @@ def test_report_of_a_folder_without_study_file(
     (study_copy / "study.toml").unlink()
     _fails(capsys, ["report", str(study_copy)], "--study")
     shutil.copyfile(study_path("tiny"), study_copy / "elsewhere.toml")
-    assert main(["report", str(study_copy), "--partial"]) == 0
+    assert find_study_file(study_copy) == study_copy / "elsewhere.toml"
+    shutil.copyfile(study_path("demo"), study_copy / "other.toml")
+    _fails(capsys, ["report", str(study_copy)], "2 *.toml files")

@@ -59,7 +59,7 @@ def test_killed_and_resumed_study_equals_uninterrupted_run(tiny_root: Path, tmp_
     seen_counts = []
     for _ in range(N_KILLS):
         proc = _start(study, root)
-        time.sleep(float(rng.uniform(2.0, 6.0)))
+        time.sleep(float(rng.uniform(0.7, 2.5)))
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
             kills += 1
@@ -68,7 +68,7 @@ def test_killed_and_resumed_study_equals_uninterrupted_run(tiny_root: Path, tmp_
         seen_counts.append(len(visible))
         for path in visible:  # no incomplete result is ever visible as a result
             load_result(path)
-    assert kills >= 1, "the study finished before any kill; make the kills earlier"
+    assert kills >= 2, f"only {kills} kills landed before the study finished; kill earlier"
     proc = _start(study, root)
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == 0, err.decode()

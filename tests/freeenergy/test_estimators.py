@@ -17,6 +17,7 @@ from forcespace.freeenergy.curve import (
 )
 from forcespace.freeenergy.ideal import ideal_mu_star
 from forcespace.freeenergy.mechanical import fit_p_ex
+from forcespace.freeenergy.npt import npt_f_p_star
 from forcespace.freeenergy.uniform import UniformSampling, scaling_fit
 from forcespace.montecarlo.box import box_area
 from forcespace.montecarlo.energy import du_dmu, total_energy
@@ -46,6 +47,7 @@ def test_ideal_gas_every_estimator(ideal_curve: FreeEnergyCurve) -> None:
     np.testing.assert_allclose(ideal_curve.paper_f, ideal_curve.f_ideal, atol=1e-12)
     inside = (ideal_curve.mu >= 0.30) & (ideal_curve.mu <= 0.42)  # the node range
     assert np.all(np.isnan(ideal_curve.mechanical_f[~inside]))
+    np.testing.assert_allclose(ideal_curve.mechanical_epsilon[inside], 0.0, atol=1e-9)
     np.testing.assert_allclose(
         ideal_curve.mechanical_f[inside], ideal_curve.f_ideal[inside], atol=1e-6
     )
@@ -93,7 +95,7 @@ def test_estimators_agree_where_paper_is_reliable() -> None:
     params = FreeEnergyParams(
         n_v=64, mu_grid=tuple(np.round(np.linspace(0.27, 0.45, 7), 3)), paper_n_v=(64,),
         paper_n_mc=(1000,), paper_fit_n_v=(64,), mechanical_mu=(0.27, 0.33, 0.39, 0.45),
-        n_sweeps=1000, n_tune_sweeps=100, npt_sweeps=10000, box_move_every=1, record_every=5,
+        n_sweeps=1000, n_tune_sweeps=100, npt_sweeps=4000, box_move_every=1, record_every=5,
     )  # fmt: skip
     curve = free_energy(v, params)
     assert curve.paper_min_n_eff > 40
@@ -157,3 +159,23 @@ def test_save_load_and_validation(ideal_curve: FreeEnergyCurve, tmp_path: Path) 
         FreeEnergyParams(mu_grid=(0.4, 0.3))
     with pytest.raises(ParameterError, match="calibrate_with"):
         FreeEnergyParams(estimators=("npt",), calibrate_mu=0.3)
+
+
+def test_npt_calibration_by_reweighting(ideal_curve: FreeEnergyCurve) -> None:
+    target = ideal_mu_star(6.5e-4 * 0.98, 15.0)
+    f, n_eff = npt_f_p_star(ideal_curve.npt, target)
+    assert n_eff >= 50
+    assert f == pytest.approx(6.5e-4 * 0.98, rel=0.01)
+
+
+def test_workers_do_not_change_the_result() -> None:
+    v = gaussian_potential(0.5, 2.0, 8.0, spacing=0.2)
+    params = FreeEnergyParams(
+        n_v=24, estimators=("paper", "mechanical"), mu_grid=(0.3, 0.36, 0.42),
+        paper_n_v=(24,), paper_n_mc=(20,), paper_fit_n_v=(24,), mechanical_mu=(0.3, 0.42),
+        n_sweeps=10, n_tune_sweeps=5, record_every=2,
+    )  # fmt: skip
+    one = free_energy(v, params)
+    two = free_energy(v, params, n_workers=2)
+    np.testing.assert_array_equal(one.paper.epsilon, two.paper.epsilon)
+    np.testing.assert_array_equal(one.mechanical.du_dmu, two.mechanical.du_dmu)

@@ -1,4 +1,4 @@
-"""Energies of the vertex gas: cell lists against brute force, box derivatives (METHODS.md 5.3, 6.3 B)."""
+"""Vertex-gas energies: cell lists against brute force, box derivatives (METHODS.md 5.3, 6.3 B)."""
 
 from __future__ import annotations
 

@@ -159,3 +159,32 @@ def test_bad_parameters():
         MonteCarloParams(pair_counting="twice")
     with pytest.raises(ParameterError, match="initial_s"):
         monte_carlo(zero_potential(), MonteCarloParams(n_vertices=3), initial_s=np.zeros((2, 2)))
+
+
+def batch_means_error(x: np.ndarray, n_batches: int = 10) -> float:
+    b = x[: len(x) // n_batches * n_batches].reshape(n_batches, -1).mean(axis=1)
+    return float(b.std(ddof=1) / np.sqrt(n_batches))
+
+
+@pytest.mark.slow
+def test_same_area_different_shape_gives_the_same_fluid():
+    """METHODS.md 5.2: a fluid's excess properties depend on A, not on the box shape.
+
+    Two boxes of the seed family with equal A = 886 (mu = 0.45 at sigma = 15, and
+    mu = 0.6 at sigma = 22.3): the mean excess energy <U>/N agrees within errors.
+    """
+    v = gaussian_potential(2.0, 1.5, 7.0)
+    area = box_area(0.45, 15.0)
+    sigma2 = np.sqrt(area / (1 / 0.6**2 - 1))
+    assert box_area(0.6, sigma2) == pytest.approx(area)
+    means, errors = [], []
+    for mu, sigma in ((0.45, 15.0), (0.6, sigma2)):
+        params = MonteCarloParams(
+            n_vertices=250, ensemble="nvt", mu_init=mu, sigma=sigma, n_sweeps=600,
+            n_tune_sweeps=100, record_every=2, n_saved_frames=0, seed=8,
+        )  # fmt: skip
+        u = monte_carlo(v, params).energy / 250
+        means.append(u.mean())
+        errors.append(batch_means_error(u))
+    z = (means[0] - means[1]) / np.hypot(*errors)
+    assert abs(z) < 4.0, (means, errors)

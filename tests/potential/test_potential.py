@@ -150,8 +150,7 @@ def test_real_pair_correlation_class():
     rng = np.random.default_rng(4)
     lattice = np.array([[40.0, 0.0], [0.0, 40.0]])
     frames = [
-        SimpleNamespace(heights=rng.random((400, 2)) @ lattice.T, lattice=lattice)
-        for _ in range(3)
+        SimpleNamespace(heights=rng.random((400, 2)) @ lattice.T, lattice=lattice) for _ in range(3)
     ]
     pc = g2mod.pair_correlation(frames, g2mod.CorrelationParams(n_bootstrap=0))
     v = effective_potential(pc)

@@ -55,3 +55,31 @@ def test_lubrication_matches_lfdem_output():
         fn_ours = (f * nv).sum(axis=1)[m]
         fn_ref = (ref * nv).sum(axis=1)[m]
         assert np.median(np.abs(fn_ours - fn_ref) / np.abs(fn_ref)) < 0.05
+
+
+@pytest.mark.skipif(not PAR.exists(), reason="LF_DEM sample not available")
+def test_normal_contact_force_matches_lfdem_output():
+    """Spring k_n abar |h| plus normal dashpot 4 k_n t_c (k_n = 2000) against LF_DEM's F_cn."""
+    from forcespace.io.lfdem import load_lfdem
+
+    run = load_lfdem(PAR, INT)
+    for s in run.snapshots:
+        u = np.column_stack((s.velocities, s.angular_velocities)).ravel()
+        br = s.branch_vectors
+        r = np.linalg.norm(br, axis=1)
+        nv = br / r[:, None]
+        ai, aj = s.radii[s.pair_i], s.radii[s.pair_j]
+        c = s.contact_state != 0
+        coef = np.zeros((r.size, 6))
+        for k in np.flatnonzero(c):
+            coef[k] = laws.lubrication_form(ai[k], aj[k], r[k], 4 * 2000 * 1e-3, np.log(1e3), True)
+        f, _, _ = kernels.resistive_forces(
+            u, s.shear_rate, s.box_size[1], s.pair_i, s.pair_j, s.pair_shift, nv, coef, c
+        )
+        spring = np.array(
+            [laws.normal_spring(2000.0, a, b, x) for a, b, x in zip(ai, aj, r - ai - aj)]
+        )
+        ours = (spring + (f * nv).sum(axis=1))[c]
+        ref = (s.force_contact * nv).sum(axis=1)[c]
+        assert np.dot(ours, ref) / np.dot(ref, ref) == pytest.approx(1.0, abs=0.005)
+        assert np.median(np.abs(ours - ref) / np.abs(ref)) < 0.02

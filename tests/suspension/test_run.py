@@ -105,3 +105,13 @@ def test_automatic_kn_interpolates_reference_values():
     assert automatic_kn(100.0) == pytest.approx(10000.0)
     assert 1000.0 < automatic_kn(3.0) < 2000.0
     assert SuspensionParams(sigma=10.0, kn=500.0).resolved_kn() == 500.0
+
+
+def test_predictor_corrector_agrees_with_euler():
+    """Same start, same disp_max: Heun and Euler give the same viscosity to 1%."""
+    eta = {}
+    for integ in ("euler", "predictor_corrector"):
+        traj = simulate(SuspensionParams(**{**SMALL, "n_snapshots": 1, "integrator": integ}))
+        assert np.nanmax(traj.rheology.stress_error) < 1e-12
+        eta[integ] = traj.rheology.mean_eta_r(0.05)
+    assert eta["predictor_corrector"] == pytest.approx(eta["euler"], rel=0.01)

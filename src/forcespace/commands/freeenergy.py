@@ -37,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n-sweeps", type=int, default=None, help="NVT sweeps per node (1000)")
     parser.add_argument("--npt-sweeps", type=int, default=None, help="NPT sweeps (4000)")
     parser.add_argument("--seed", type=int, default=None, help="random seed (0)")
+    parser.add_argument("--workers", type=int, default=1, help="processes for independent runs")
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
 
 
@@ -68,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     potential = load_result(args.potential, EffectivePotential)
     progress, close = (None, lambda: None) if args.no_progress else tqdm_progress("freeenergy")
     try:
-        curve = free_energy(potential, params, progress)
+        curve = free_energy(potential, params, progress, n_workers=args.workers)
     finally:
         close()
     curve.save(args.output)

@@ -59,6 +59,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         group.add_argument(
             "--" + f.name.replace("_", "-"),
             dest=f"p_{f.name}",
+            metavar=None if choices else f.name.upper(),
             type=_option_type(tp),
             choices=choices,
             default=None,

@@ -24,6 +24,12 @@ linear propagation. Optionally (``resamples``) H, xi and I are also refitted on
 frame-bootstrap replicas of the profile, which accounts for the correlation between
 neighbouring bins (a frame with more clustering raises all of them).
 
+The fit is bounded least squares with an analytic Jacobian, started from three
+points that reproduce the data's peak and half-width exactly. Data with a
+Gaussian peak drive it towards a -> 0 (the form's Gaussian limit
+1 + C e^{1/a} exp(-b h^2 / a^2)), where C and a are degenerate; the fit then stops
+at its evaluation limit with ``converged=False``, while H and xi stay well defined.
+
 >>> h, xi, i = clustering_measures(5.17576, 0.438877, 43.8752)
 >>> round(h, 3), round(xi, 6), round(i, 5)
 (45.352, 0.0595, 2.19693)
@@ -35,7 +41,7 @@ import dataclasses
 import math
 
 import numpy as np
-from scipy.optimize import curve_fit
+from scipy.optimize import least_squares
 
 from forcespace.results import Result
 
@@ -57,16 +63,23 @@ def g2_model(h: np.ndarray | float, c: float, a: float, b: float) -> np.ndarray:
     return 1.0 + c * np.expm1(1.0 / (a + b * h * h))
 
 
+def _annulus_nodes(r_lo: np.ndarray, r_hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes in u = h^2 over each annulus: (h^2 (K, 8), weights (8,)).
+
+    The area-weighted mean over [r_lo, r_hi) of f(h) is (f(sqrt(nodes)) @ weights).
+    """
+    u_lo = np.asarray(r_lo, dtype=float) ** 2
+    u_hi = np.asarray(r_hi, dtype=float) ** 2
+    u = 0.5 * (u_hi + u_lo)[:, None] + 0.5 * (u_hi - u_lo)[:, None] * _GL_X[None, :]
+    return u, 0.5 * _GL_W
+
+
 def g2_model_annulus(
     r_lo: np.ndarray, r_hi: np.ndarray, c: float, a: float, b: float
 ) -> np.ndarray:
     """Area-weighted mean of :func:`g2_model` over annuli [r_lo, r_hi) (8-point Gauss)."""
-    u_lo = np.asarray(r_lo, dtype=float) ** 2
-    u_hi = np.asarray(r_hi, dtype=float) ** 2
-    half = 0.5 * (u_hi - u_lo)
-    mid = 0.5 * (u_hi + u_lo)
-    u = mid[:, None] + half[:, None] * _GL_X[None, :]
-    return 0.5 * (g2_model(np.sqrt(u), c, a, b) * _GL_W[None, :]).sum(axis=1)
+    h2, w = _annulus_nodes(r_lo, r_hi)
+    return (1.0 + c * np.expm1(1.0 / (a + b * h2))) @ w
 
 
 def _lambda(a: float) -> float:
@@ -134,14 +147,26 @@ class ClusteringFit(Result):
         )
 
 
-def _initial_guesses(g_first: float) -> list[tuple[float, float, float]]:
-    peak = max(g_first - 1.0, 1e-3)
+def _initial_guesses(r: np.ndarray, y: np.ndarray) -> list[tuple[float, float, float]]:
+    """Starting points that match the data's peak H0 and half-width xi0 for several a.
+
+    For given a: C = H0 / (e^{1/a} - 1) and b = (1/L(a) - a) / xi0^2 reproduce H0 and
+    xi0 exactly (module docstring), so each start is already close to the data.
+    """
+    peak = max(float(y[0]) - 1.0, 1e-3)
+    below = np.nonzero(y - 1.0 < 0.5 * peak)[0]
+    xi0 = float(r[below[0]]) if below.size else float(r[-1])
+    xi0 = max(xi0, 1e-3 * float(r[-1]))
     guesses = []
-    for a in (0.3, 0.5, 1.0, 3.0):
+    for a in (0.2, 0.5, 1.5):
         c = peak / math.expm1(1.0 / a)
-        for b in (1.0, 30.0, 300.0, 3000.0):
-            guesses.append((c, a, b))
+        b = max((1.0 / _lambda(a) - a) / (xi0 * xi0), 1e-3)
+        guesses.append((c, a, b))
     return guesses
+
+
+_LOWER = np.array([0.0, 1e-2, 1e-6])
+_UPPER = np.array([np.inf, 1e3, np.inf])
 
 
 def _least_squares(
@@ -150,30 +175,50 @@ def _least_squares(
     y: np.ndarray,
     sig: np.ndarray,
     starts: list[tuple[float, float, float]],
-) -> tuple[float, np.ndarray, np.ndarray] | None:
-    """Best (chi2, popt, pcov) over the starting points, or None."""
+    max_nfev: int = 400,
+) -> tuple[float, np.ndarray, np.ndarray, bool] | None:
+    """Best (chi2, popt, pcov, converged) over the starting points, or None.
 
-    def model(_x: np.ndarray, c: float, a: float, b: float) -> np.ndarray:
-        return g2_model_annulus(r_lo, r_hi, c, a, b)
+    Bounded trust-region least squares (scipy ``least_squares``, ``trf``) on the
+    weighted residuals; pcov = (J^T J)^-1 at the optimum. A start that hits
+    ``max_nfev`` still counts, with ``converged=False``.
+    """
 
-    best: tuple[float, np.ndarray, np.ndarray] | None = None
+    h2, w = _annulus_nodes(r_lo, r_hi)
+
+    def residuals(p: np.ndarray) -> np.ndarray:
+        u = 1.0 / (p[1] + p[2] * h2)
+        return ((1.0 + p[0] * np.expm1(u)) @ w - y) / sig
+
+    def jacobian(p: np.ndarray) -> np.ndarray:
+        # d/dC = e^u - 1, d/da = -C e^u u^2, d/db = -C e^u u^2 h^2, annulus-averaged
+        u = 1.0 / (p[1] + p[2] * h2)
+        g = p[0] * np.exp(u) * u * u
+        cols = (np.expm1(u) @ w, -(g @ w), -((g * h2) @ w))
+        return np.column_stack(cols) / sig[:, None]
+
+    best: tuple[float, np.ndarray, np.ndarray, bool] | None = None
     for p0 in starts:
+        x0 = np.clip(np.asarray(p0, dtype=float), _LOWER, _UPPER - 1e-9)
         try:
-            popt, pcov = curve_fit(
-                model,
-                r_lo,
-                y,
-                p0=p0,
-                sigma=sig,
-                absolute_sigma=True,
-                bounds=([0.0, 1e-2, 1e-6], [np.inf, 1e3, np.inf]),
-                max_nfev=2000,
-            )
-        except (RuntimeError, ValueError):
+            with np.errstate(over="ignore", invalid="ignore"):
+                sol = least_squares(
+                    residuals,
+                    x0,
+                    jac=jacobian,
+                    bounds=(_LOWER, _UPPER),
+                    x_scale="jac",
+                    max_nfev=max_nfev,
+                )
+        except ValueError:
             continue
-        chi2 = float((((model(r_lo, *popt) - y) / sig) ** 2).sum())
-        if np.all(np.isfinite(pcov)) and (best is None or chi2 < best[0]):
-            best = (chi2, popt, pcov)
+        chi2 = float(2.0 * sol.cost)
+        try:
+            pcov = np.linalg.inv(sol.jac.T @ sol.jac)
+        except np.linalg.LinAlgError:
+            continue
+        if np.all(np.isfinite(pcov)) and np.isfinite(chi2) and (best is None or chi2 < best[0]):
+            best = (chi2, sol.x, pcov, bool(sol.status > 0))
     return best
 
 
@@ -203,10 +248,10 @@ def fit_clustering(
     y, sig = g2[use], g2_err[use]
     if y.size < 4:
         return ClusteringFit.failed(fit_h_max, f"only {y.size} usable bins below {fit_h_max}")
-    best = _least_squares(r_lo, r_hi, y, sig, _initial_guesses(float(y[0])))
+    best = _least_squares(r_lo, r_hi, y, sig, _initial_guesses(0.5 * (r_lo + r_hi), y))
     if best is None:
         return ClusteringFit.failed(fit_h_max, "least squares did not converge")
-    chi2, popt, pcov = best
+    chi2, popt, pcov, converged = best
     c, a, b = (float(v) for v in popt)
     values = np.array(clustering_measures(c, a, b))
     jac = np.empty((3, 3))
@@ -225,7 +270,7 @@ def fit_clustering(
         start = [tuple(float(v) for v in popt)]
         measures = []
         for replica in np.asarray(resamples, dtype=float)[:, use]:
-            fit = _least_squares(r_lo, r_hi, replica, sig, start)
+            fit = _least_squares(r_lo, r_hi, replica, sig, start, max_nfev=20)
             if fit is not None:
                 measures.append(clustering_measures(*fit[1]))
         if len(measures) >= 2:
@@ -249,7 +294,8 @@ def fit_clustering(
         fit_h_max=float(fit_h_max),
         chi2=chi2,
         dof=int(y.size - 3),
-        converged=True,
+        converged=converged,
+        message="" if converged else "stopped at the evaluation limit",
         peak_height_boot_err=float(boot_err[0]),
         xi_hwhm_boot_err=float(boot_err[1]),
         intensity_boot_err=float(boot_err[2]),

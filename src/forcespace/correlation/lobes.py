@@ -158,7 +158,10 @@ def lobe_angles(
                     continue
                 d = _circular_dev(boot[np.isfinite(boot)], theta[k])
                 devs[b, k] = d[np.argmin(np.abs(d))] if d.size else np.nan
-        errs = np.sqrt(np.nanmean(devs * devs, axis=0))
+        for k in range(2):
+            ok = np.isfinite(devs[:, k])
+            if ok.any():
+                errs[k] = float(np.sqrt(np.mean(devs[ok, k] ** 2)))
     return LobeAngles(
         theta_1=float(theta[0]),
         theta_2=float(theta[1]),

@@ -170,7 +170,10 @@ class FreeEnergyCurve(Result):
     energies per vertex with their minimum on the grid set to 0 (NaN where the
     estimator does not reach). Paper route: ``paper_mu_star_by_size`` (n_sizes,) is
     each size's own minimum (no extrapolation); ``paper_min_n_eff`` the smallest
-    effective sample size of the sizes used in the fit.
+    effective sample size of the sizes used in the fit. Mechanical route:
+    ``mechanical_epsilon`` is eps(mu) at ``n_v`` integrated from the ideal gas
+    (A -> inf) through the virial-form fit of p_ex, reliable only when the nodes
+    reach dilute boxes (small mu); the differences in ``mechanical_f`` are not.
     """
 
     SCHEMA_VERSION: ClassVar[int] = 1
@@ -197,6 +200,7 @@ class FreeEnergyCurve(Result):
     paper_mu_star_by_size: FloatArray | None = None
     paper_min_n_eff: float | None = None
     mechanical: MechanicalSamples | None = None
+    mechanical_epsilon: FloatArray | None = None  # absolute eps(mu) by TI from the ideal gas
     mechanical_f: FloatArray | None = None
     mechanical_mu_star: float | None = None
     mechanical_mu_star_err: float | None = None
@@ -221,20 +225,25 @@ def free_energy(
     potential: EffectivePotential,
     params: FreeEnergyParams | None = None,
     progress: ProgressCallback | None = None,
+    n_workers: int = 1,
 ) -> FreeEnergyCurve:
-    """Sample every requested estimator, calibrate f_p* if asked, and assemble the curve."""
+    """Sample every requested estimator, calibrate f_p* if asked, and assemble the curve.
+
+    ``n_workers`` processes share the independent tasks (the paper's (N_v, mu) points,
+    the mechanical route's nodes); the result does not depend on it.
+    """
     params = params or FreeEnergyParams()
     paper = mech = npt = None
     if "paper" in params.estimators:
         paper = sample_uniform(
             potential, np.asarray(params.mu_grid), params.paper_n_v, params.paper_n_mc,
-            params.sigma, np.random.default_rng(params.seed), params.pair_counting,
-            progress=progress,
+            params.sigma, params.seed, params.pair_counting, progress=progress,
+            n_workers=n_workers,
         )  # fmt: skip
     if "mechanical" in params.estimators:
         template = params.mc_params("nvt", params.n_sweeps, params.f_p_star)
         mech = sample_mechanical(
-            potential, params.mechanical_mu, template, params.n_blocks, progress
+            potential, params.mechanical_mu, template, params.n_blocks, progress, n_workers
         )
     if "npt" in params.estimators:
         template = params.mc_params("npt", params.npt_sweeps, params.f_p_star)
@@ -294,8 +303,10 @@ def assemble(
     if mech is not None:
         fit = fit_p_ex(mech, params.mechanical_degree)
         m_star, m_err = mechanical_mu_star(fit, f_p_star, params.sigma)
+        inside = (mu >= fit.mu_lo) & (mu <= fit.mu_hi)
         fields.update(
             mechanical=mech,
+            mechanical_epsilon=np.where(inside, fit.epsilon(mu, params.n_v), np.nan),
             mechanical_f=mechanical_free_energy(fit, mu, f_p_star, params.sigma),
             mechanical_mu_star=m_star,
             mechanical_mu_star_err=m_err,

@@ -32,11 +32,12 @@ from scipy.integrate import cumulative_trapezoid
 from scipy.optimize import brentq
 
 from forcespace.freeenergy.ideal import box_area_array, box_area_derivative_array
+from forcespace.freeenergy.parallel import map_tasks
 from forcespace.freeenergy.statistics import block_average
 from forcespace.montecarlo.box import box_area
 from forcespace.montecarlo.sample import MonteCarloParams, monte_carlo
 from forcespace.potential.model import EffectivePotential
-from forcespace.progress import ProgressCallback, report
+from forcespace.progress import ProgressCallback
 from forcespace.results import Provenance, Result
 
 FloatArray = NDArray[np.float64]
@@ -72,43 +73,49 @@ class MechanicalSamples(Result):
         return self.du_dmu_err / np.abs(self.n_v * box_area_derivative_array(self.mu, self.sigma))
 
 
+def _nvt_node(
+    potential: EffectivePotential, params: MonteCarloParams, n_blocks: int
+) -> tuple[float, float, int, float]:
+    """One NVT run: (mean dU/dmu, batch-means error, samples, vertex acceptance)."""
+    run = monte_carlo(potential, params)
+    d = run.du_dmu
+    if d.size >= 4:
+        mean, err = block_average(d, max(2, min(n_blocks, d.size // 2)))
+    else:
+        mean, err = float(d.mean()), math.nan
+    return mean, err, int(d.size), float(run.vertex_acceptance)
+
+
 def sample_mechanical(
     potential: EffectivePotential,
     mu_nodes: tuple[float, ...],
     template: MonteCarloParams,
-    n_blocks: int = 20,
+    n_blocks: int = 10,
     progress: ProgressCallback | None = None,
+    n_workers: int = 1,
 ) -> MechanicalSamples:
-    """NVT runs (``template`` with ensemble="nvt", mu_init = node, its own seed) per node.
+    """Independent NVT runs (``template`` with ensemble="nvt", mu_init = node) per node.
 
-    Each node's seed is drawn from ``SeedSequence(template.seed)``; the chain of
-    node k starts from node k-1's final scaled coordinates (the box change is
-    affine), so the tuning sweeps also serve as equilibration.
+    Each node's chain starts from uniform random scaled coordinates with its own
+    seed from ``SeedSequence([template.seed, 2])`` (the tuning sweeps equilibrate it), so
+    the nodes can run on ``n_workers`` processes with identical results.
     """
-    seeds = np.random.SeedSequence(template.seed).generate_state(len(mu_nodes))
-    mean, err, count, acc = [], [], [], []
-    s0 = None
-    for k, mu in enumerate(mu_nodes):
-        params = template.replace(
-            ensemble="nvt", mu_init=float(mu), seed=int(seeds[k]), n_saved_frames=0
-        )
-        run = monte_carlo(potential, params, initial_s=s0)
-        s0 = run.final_s
-        nb = max(2, min(n_blocks, run.du_dmu.size // 2))
-        m, e = block_average(run.du_dmu, nb) if run.du_dmu.size >= 4 else (run.du_dmu.mean(), 0.0)
-        mean.append(m)
-        err.append(e)
-        count.append(run.du_dmu.size)
-        acc.append(run.vertex_acceptance)
-        report(progress, k + 1, len(mu_nodes), f"mechanical mu={mu:.3f} dU/dmu={m:.4g}")
+    seeds = np.random.SeedSequence([template.seed, 2]).generate_state(len(mu_nodes))
+    tasks = [
+        (potential, template.replace(ensemble="nvt", mu_init=float(m), seed=int(seeds[k]),
+                                     n_saved_frames=0), n_blocks)
+        for k, m in enumerate(mu_nodes)
+    ]  # fmt: skip
+    out = map_tasks(_nvt_node, tasks, n_workers, progress, "mechanical route")
+    mean, err, count, acc = (np.array(col) for col in zip(*out))
     return MechanicalSamples(
         mu=np.asarray(mu_nodes, dtype=float),
         n_v=template.n_vertices,
         sigma=template.sigma,
-        du_dmu=np.asarray(mean),
-        du_dmu_err=np.asarray(err),
-        n_samples=np.asarray(count, dtype=np.int64),
-        vertex_acceptance=np.asarray(acc),
+        du_dmu=mean.astype(float),
+        du_dmu_err=err.astype(float),
+        n_samples=count.astype(np.int64),
+        vertex_acceptance=acc.astype(float),
     )
 
 

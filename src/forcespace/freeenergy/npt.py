@@ -61,8 +61,13 @@ def sample_npt(
     discard: float = 0.1,
     progress: ProgressCallback | None = None,
 ) -> NptSamples:
-    """One NPT run (``template`` with ensemble="npt"); the first ``discard`` fraction is dropped."""
-    run = monte_carlo(potential, template.replace(ensemble="npt", n_saved_frames=0), progress)
+    """One NPT run (``template``, ensemble="npt"); the first ``discard`` fraction is dropped.
+
+    Its seed is drawn from ``SeedSequence([template.seed, 3])`` (a stream of its own).
+    """
+    seed = int(np.random.SeedSequence([template.seed, 3]).generate_state(1)[0])
+    params = template.replace(ensemble="npt", n_saved_frames=0, seed=seed)
+    run = monte_carlo(potential, params, progress)
     start = int(discard * run.area.size)
     return NptSamples(
         area=np.asarray(run.area[start:], dtype=float),

@@ -26,10 +26,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from forcespace.errors import ParameterError
+from forcespace.freeenergy.parallel import map_tasks
 from forcespace.freeenergy.statistics import effective_sample_size, zwanzig, zwanzig_error
 from forcespace.montecarlo.energy import total_energy
 from forcespace.potential.model import EffectivePotential
-from forcespace.progress import ProgressCallback, report
+from forcespace.progress import ProgressCallback
 from forcespace.results import Provenance, Result
 
 FloatArray = NDArray[np.float64]
@@ -82,51 +83,72 @@ def uniform_energies(
     return out
 
 
+def _uniform_point(
+    potential: EffectivePotential,
+    mu: float,
+    n_v: int,
+    n_mc: int,
+    sigma: float,
+    seed: int,
+    pair_counting: str,
+    checkpoints: NDArray[np.int64],
+) -> tuple[float, ...]:
+    """One (N_v, mu): (eps, error, n_eff, mean U, sd U, eps at each checkpoint ...)."""
+    u = uniform_energies(
+        potential, mu, n_v, n_mc, sigma, np.random.default_rng(seed), pair_counting
+    )
+    finite = u[np.isfinite(u)]
+    mean = float(finite.mean()) if finite.size else math.inf
+    sd = float(finite.std(ddof=1)) if finite.size > 1 else math.nan
+    running = [zwanzig(u[:c]) for c in checkpoints]
+    return (zwanzig(u), zwanzig_error(u), effective_sample_size(u), mean, sd, *running)
+
+
 def sample_uniform(
     potential: EffectivePotential,
     mu: FloatArray,
     n_v: tuple[int, ...],
     n_mc: tuple[int, ...],
     sigma: float,
-    rng: np.random.Generator,
+    seed: int,
     pair_counting: str = "once",
     n_checkpoints: int = 12,
     progress: ProgressCallback | None = None,
+    n_workers: int = 1,
 ) -> UniformSampling:
-    """Run the seed's estimator for every (N_v, mu); see the module docstring."""
+    """Run the seed's estimator for every (N_v, mu); see the module docstring.
+
+    Each (N_v, mu) draws its configurations from its own stream of
+    ``SeedSequence([seed, 1])``, so the points can run on ``n_workers`` processes.
+    """
     if len(n_v) != len(n_mc):
         raise ParameterError(f"paper_n_v ({len(n_v)}) and paper_n_mc ({len(n_mc)}) differ")
     mu = np.asarray(mu, dtype=float)
     shape = (len(n_v), mu.size)
-    eps, err, neff, um, us = (np.full(shape, np.nan) for _ in range(5))
     n_min = min(n_mc)
-    checkpoints = np.unique(np.geomspace(min(10, n_min), n_min, n_checkpoints).astype(int))
-    running = np.full((*shape, checkpoints.size), np.nan)
-    total = shape[0] * shape[1]
-    for a, (nv, nmc) in enumerate(zip(n_v, n_mc)):
-        for b, m in enumerate(mu):
-            u = uniform_energies(potential, float(m), int(nv), int(nmc), sigma, rng, pair_counting)
-            eps[a, b] = zwanzig(u)
-            err[a, b] = zwanzig_error(u)
-            neff[a, b] = effective_sample_size(u)
-            finite = u[np.isfinite(u)]
-            um[a, b] = finite.mean() if finite.size else math.inf
-            us[a, b] = finite.std(ddof=1) if finite.size > 1 else math.nan
-            running[a, b] = [zwanzig(u[:c]) for c in checkpoints]
-            report(progress, a * shape[1] + b + 1, total, f"paper N_v={nv} mu={m:.3f}")
+    checkpoints = np.unique(np.geomspace(min(10, n_min), n_min, n_checkpoints).astype(np.int64))
+    seeds = np.random.SeedSequence([seed, 1]).generate_state(shape[0] * shape[1])
+    tasks = [
+        (potential, float(m), int(nv), int(nmc), sigma, int(seeds[a * shape[1] + b]),
+         pair_counting, checkpoints)
+        for a, (nv, nmc) in enumerate(zip(n_v, n_mc))
+        for b, m in enumerate(mu)
+    ]  # fmt: skip
+    rows = np.array(map_tasks(_uniform_point, tasks, n_workers, progress, "paper estimator"))
+    rows = rows.reshape(*shape, -1)
     return UniformSampling(
         n_v=np.asarray(n_v, dtype=np.int64),
         n_mc=np.asarray(n_mc, dtype=np.int64),
         mu=mu,
         sigma=float(sigma),
         pair_counting=pair_counting,
-        epsilon=eps,
-        epsilon_err=err,
-        n_eff=neff,
-        energy_mean=um,
-        energy_std=us,
+        epsilon=rows[..., 0],
+        epsilon_err=rows[..., 1],
+        n_eff=rows[..., 2],
+        energy_mean=rows[..., 3],
+        energy_std=rows[..., 4],
         checkpoints=checkpoints.astype(float),
-        epsilon_running=running,
+        epsilon_running=rows[..., 5:],
     )
 
 

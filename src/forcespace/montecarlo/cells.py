@@ -29,7 +29,6 @@ from numba import njit
 from forcespace.geometry.box import lagrange_gauss_reduce
 from forcespace.potential.table import pair_energy, pair_energy_gradient
 
-
 # fast-math without "no infs / no NaNs": a hard disk returns inf and must propagate
 _FAST = {"reassoc", "contract", "nsz", "arcp"}
 
@@ -41,8 +40,8 @@ class CellGrid:
     ``t`` (N, 2) reduced fractional coordinates in [0, 1); ``reduced`` R (2, 2) and
     ``reduced_inv``; ``unimodular`` U with R = M U; ``n_a, n_b`` cells; ``k_a, k_b``
     the largest offsets; ``offsets`` (n_off, 2) int64 the cell offsets (da, db) whose
-    cells come within ``cutoff`` of the home cell; ``cell_id`` (n_cells, cap) int64, ``cell_t`` (n_cells, cap, 2),
-    ``cell_count`` (n_cells,), ``cell_of``, ``slot_of`` (N,).
+    cells come within ``cutoff`` of the home cell; ``cell_id`` (n_cells, cap) int64,
+    ``cell_t`` (n_cells, cap, 2), ``cell_count`` (n_cells,), ``cell_of``, ``slot_of`` (N,).
     """
 
     matrix: np.ndarray
@@ -105,9 +104,9 @@ def _fill(t, n_a, n_b, cell_id, cell_t, cell_count, cell_of, slot_of):  # pragma
 def _cell_counts(cutoff: float, plane: float, n_vertices: int, per_cutoff: int) -> tuple[int, int]:
     if cutoff <= 0:
         return 1, 0
-    n = max(1, int(math.floor(plane * per_cutoff / cutoff)))
-    n = min(n, max(1, 2 * int(math.sqrt(n_vertices)) + 1))
-    return n, int(math.ceil(cutoff * n / plane))
+    n = max(1, math.floor(plane * per_cutoff / cutoff))
+    n = min(n, max(1, 2 * math.isqrt(n_vertices) + 1))
+    return n, math.ceil(cutoff * n / plane)
 
 
 def _segment_distance(p: np.ndarray, q: np.ndarray) -> float:
@@ -134,7 +133,9 @@ def cell_offsets(
             if abs(da) <= 1 and abs(db) <= 1:
                 keep.append((da, db))
                 continue
-            corners = [c @ np.array([da + p, db + q]) for p, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+            corners = [
+                c @ np.array([da + p, db + q]) for p, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+            ]
             dist = min(_segment_distance(corners[k], corners[(k + 1) % 4]) for k in range(4))
             if dist < cutoff:
                 keep.append((da, db))
@@ -248,8 +249,9 @@ def local_energy_change(i, t0, t1, n0, n1, geometry, store, kargs):  # pragma: n
         b0 = sa - t0
         b1 = sb - t1
         c = a * n_b + b
+        home = a == ca and b == cb  # only the home cell (any image) can hold i itself
         for k in range(cell_count[c]):
-            if cell_id[c, k] == i:
+            if home and cell_id[c, k] == i:
                 continue
             u0 = cell_t[c, k, 0] + b0
             u1 = cell_t[c, k, 1] + b1
@@ -299,3 +301,52 @@ def pair_sums(geometry, store, t, kargs, dmap):  # pragma: no cover
                     gx, gy = pair_energy_gradient(dx, dy, *kargs)
                     w += gx * (d00 * dx + d01 * dy) + gy * (d10 * dx + d11 * dy)
     return e, w
+
+
+@njit(cache=True, fastmath=_FAST)
+def scatter_energy(i, t0, t1, geometry, store, kargs, acc, sign, touched):  # pragma: no cover
+    """:func:`local_energy` that also adds ``sign * V`` of each partner to ``acc[j]``.
+
+    The partners j with a non-zero term are appended to ``touched`` (duplicates for
+    several images); returns (energy, number appended).
+    """
+    reduced, n_a, n_b, offsets = geometry
+    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
+    ca = min(int(t0 * n_a), n_a - 1)
+    cb = min(int(t1 * n_b), n_b - 1)
+    e = 0.0
+    n_touched = 0
+    for o in range(offsets.shape[0]):
+        a = ca + offsets[o, 0]
+        sa = a // n_a
+        a -= sa * n_a
+        b = cb + offsets[o, 1]
+        sb = b // n_b
+        b -= sb * n_b
+        b0 = sa - t0
+        b1 = sb - t1
+        c = a * n_b + b
+        for k in range(cell_count[c]):
+            j = cell_id[c, k]
+            if j == i:
+                continue
+            u0 = cell_t[c, k, 0] + b0
+            u1 = cell_t[c, k, 1] + b1
+            v = pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
+            if v != 0.0:
+                e += v
+                acc[j] += sign * v
+                if n_touched < touched.shape[0]:
+                    touched[n_touched] = j
+                n_touched += 1
+    return e, n_touched
+
+
+@njit(cache=True)
+def site_energies(geometry, store, t, kargs):  # pragma: no cover
+    """E_i = sum over partners j != i and all images of V, for every vertex (N,)."""
+    out = np.empty(t.shape[0])
+    for i in range(t.shape[0]):
+        out[i] = local_energy(i, t[i, 0], t[i, 1], geometry, store, kargs)
+    return out

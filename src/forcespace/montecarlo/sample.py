@@ -59,7 +59,7 @@ class MonteCarloParams(Params):
     pair_counting: Literal["once", "seed_double"] = "once"
     record_every: int = 10  # record mu, A, U, dU/dmu every this many sweeps
     n_saved_frames: int = 10  # configurations saved, evenly spaced over production
-    cells_per_cutoff: int = 3  # cell-list resolution
+    cells_per_cutoff: int = 5  # cell-list resolution (cells per cut-off length)
     seed: int = 0
 
     def validate(self) -> None:
@@ -75,7 +75,9 @@ class MonteCarloParams(Params):
         require_range("box_move_every", self.box_move_every, 1, None)
         require_positive("vertex_step", self.vertex_step)
         require_positive("mu_step", self.mu_step)
-        require_range("target_acceptance", self.target_acceptance, 0.0, 1.0, lo_open=True, hi_open=True)  # fmt: skip
+        require_range(
+            "target_acceptance", self.target_acceptance, 0.0, 1.0, lo_open=True, hi_open=True
+        )
         require_choice("pair_counting", self.pair_counting, ("once", "seed_double"))
         require_range("record_every", self.record_every, 1, None)
         require_range("n_saved_frames", self.n_saved_frames, 0, None)
@@ -244,7 +246,7 @@ def monte_carlo(
             ok = _box_move(state, potential, params, rng, width, factor)
             if tuning:
                 box_window.append(ok)
-                if len(box_window) >= 10:
+                if len(box_window) >= 5:
                     rate = sum(box_window) / len(box_window)
                     width = tuned_step(width, rate, params.target_acceptance, 1e-6, 0.5)
                     box_window.clear()

@@ -209,4 +209,3 @@ def effective_potential(
         target_g2=g_sym,
         provenance=Provenance.make("potential", params, upstream),
     )
-

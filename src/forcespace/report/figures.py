@@ -57,7 +57,7 @@ STAGE_PLOT_MODULES: dict[str, tuple[str, ...]] = {
 PAPER_EXAMPLES: tuple[tuple[float, float], ...] = ((0.76, 10.0), (0.79, 5.0), (0.80, 100.0))
 """State points the paper shows in detail (radial fit; MC series; calibration point)."""
 
-DPI = 110
+DPI = 90
 
 
 @dataclasses.dataclass(frozen=True)

@@ -42,9 +42,11 @@ PAPER_TEXT: dict[str, str] = {
     "sigma_box": "Paper: sigma = Gamma_yy = -Gamma_xx = 15 'as observed' (units not stated); "
     "forcespace fixes the force scale so that the mean Gamma_yy is 15 (decision 7), so this "
     "checks the scaling, not the physics.",
-    "p_script": "Paper: the tiling pressure follows from Gamma_xx = -Gamma_yy = -15, i.e. "
-    "P-script = 15 at every state point (SI, 'Constraints on the stress').",
-    "n1_script": "Paper: N1-script ~ 0 at every state point (SI).",
+    "p_script": "Paper (SI, 'Constraints on the stress'): P-script = Gamma_yx - Gamma_xy = 2 L P, "
+    "so mu ~ 2 sigma / P-script when N1-script is small; with sigma = 15 it grows as mu falls "
+    "(e.g. about 90 at mu = 0.33). The SI plots it (its 'Observed P' figure) without a value.",
+    "n1_script": "Paper (SI): N1-script = Gamma_yx + Gamma_xy is small against P-script at every "
+    "state point (N1 ~ 0), so that mu ~ 2 sigma / P-script.",
     "rho_v": "Paper: rho_v = N_v/A with N_v ~ 3000 vertices at N = 2000 (SI); it is the "
     "ideal-gas pressure scale of the vertex gas.",
     "n_v": "Paper: N_v ~ 3000 at N = 2000 (N_v/N ~ 1.5; LF_DEM frames give 1.33-1.48, "

@@ -406,8 +406,7 @@ def _simulation_part(
         curve = SmoothCurve.fit(np.log(sigma[ok]), np.log(eta[a, ok]), rel, params.interpolant)
         slope[a] = curve.derivative(x_fine)
         roots.append(dst_roots_from_slope(x_fine, slope[a], curve.derivative))
-    with np.errstate(invalid="ignore"):
-        max_slope = np.array([np.nanmax(r) if np.any(np.isfinite(r)) else np.nan for r in slope])
+    max_slope = _row_max(slope)
     out: dict[str, object] = {
         "gamma_dot_sim": flow_curve(sigma[None, :], eta),
         "slope_sim_fine": slope,

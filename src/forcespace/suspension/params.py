@@ -85,7 +85,7 @@ class SuspensionParams(Params):
     max_overlap: float = 0.03  # largest allowed overlap / a (warning and flag above)
     seed: int = 0  # seed of the initial configuration
     solver: Literal["auto", "cholmod", "qdldl", "splu"] = "auto"
-    integrator: Literal["euler"] = "euler"
+    integrator: Literal["euler", "predictor_corrector"] = "euler"
     checkpoint_interval: float = 0.5  # strain between checkpoints (when a path is given)
 
     def validate(self) -> None:
@@ -117,7 +117,7 @@ class SuspensionParams(Params):
             raise ParameterError(f"record_interval={self.record_interval} must be >= 1")
         require_positive("max_overlap", self.max_overlap)
         require_choice("solver", self.solver, ("auto", "cholmod", "qdldl", "splu"))
-        require_choice("integrator", self.integrator, ("euler",))
+        require_choice("integrator", self.integrator, ("euler", "predictor_corrector"))
         require_positive("checkpoint_interval", self.checkpoint_interval)
 
     @property

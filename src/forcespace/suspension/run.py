@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from forcespace.errors import DataFormatError
+from forcespace.errors import ConvergenceError, DataFormatError
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
 from forcespace.suspension.initial import random_configuration
@@ -41,9 +41,12 @@ from forcespace.suspension.rheology import (
     rheology_row,
 )
 from forcespace.suspension.snapshot import Snapshot
-from forcespace.suspension.step import Engine, Model, State, advance, initial_state
+from forcespace.suspension.step import Engine, Model, State, initial_state, step_forward
 
 __all__ = ["Trajectory", "simulate"]
+
+_JAM_STEPS = 20_000  # a run whose strain moves less than _JAM_STRAIN in this many steps stops
+_JAM_STRAIN = 1e-6
 
 _STATE_ARRAYS = (
     "positions",
@@ -99,6 +102,7 @@ def simulate(
         params.checkpoint_interval
     )
     warned = False
+    jam_strain = state.strain
     while True:
         snap_due = len(snaps) < n_snap and state.strain >= (
             params.equilibration_strain + len(snaps) * params.snapshot_strain_interval
@@ -132,7 +136,14 @@ def simulate(
             snaps.append(snap)
         if len(snaps) >= n_snap and state.strain >= total:
             break
-        state = advance(state, ev, model)
+        state = step_forward(state, ev, engine, params.integrator)
+        if state.step % _JAM_STEPS == 0:
+            if abs(state.strain - jam_strain) < _JAM_STRAIN:
+                raise ConvergenceError(
+                    f"strain advanced by less than {_JAM_STRAIN} in {_JAM_STEPS} steps "
+                    f"(at strain {state.strain:.4f}, rate {ev.shear_rate:.3g}): shear jammed?"
+                )
+            jam_strain = state.strain
         if ck is not None and state.strain >= next_ck:
             _save_checkpoint(ck, params, state, rows, parts, len(snaps), rng, max_ov)
             next_ck += params.checkpoint_interval

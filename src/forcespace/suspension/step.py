@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from forcespace.errors import ConvergenceError
+from forcespace.errors import ConvergenceError, ParameterError
 from forcespace.geometry.lees_edwards import advance_offset, remap_image_shifts, sheared_box_cell
 from forcespace.geometry.neighbors import neighbor_pairs
 from forcespace.suspension import kernels
@@ -133,9 +133,7 @@ def build_pairs(
     cell = sheared_box_cell(box[0], box[1], offset)
     wrapped, _ = cell.wrap_with_shift(positions, centred=True)
     r_cut = model.list_cutoff(float(radii.max()))
-    if 2.0 * r_cut >= 2.0 * cell.inscribed_radius:
-        from forcespace.errors import ParameterError
-
+    if r_cut >= cell.inscribed_radius:  # no self-images, one image per pair
         raise ParameterError(
             f"cell (L_x={box[0]:.3g}, L_y={box[1]:.3g}) too small for the interaction range "
             f"{r_cut:.3g}: increase n_particles"
@@ -181,17 +179,16 @@ class Engine:
     def __init__(self, model: Model, solver: str) -> None:
         self.model = model
         self.solver_name = solver
-        self._key: tuple[int, int] | None = None
+        self._pairs: np.ndarray | None = None
         self.pattern: Pattern | None = None
         self.solver: CholeskySolver | None = None
+        self.last_data: np.ndarray | None = None  # R of the last evaluation (lower CSC data)
 
     def _prepare(self, state: State) -> None:
-        key = (id(state.pair_i), state.pair_i.shape[0])
-        if key != self._key or self.pattern is None:
+        if self.pattern is None or state.pair_i is not self._pairs:  # a new Verlet list
             self.pattern = Pattern(state.radii.shape[0], state.pair_i, state.pair_j)
             self.solver = CholeskySolver(self.pattern, self.solver_name)
-            self._key = key
-            self._hold = state.pair_i  # keep the array alive so its id stays unique
+            self._pairs = state.pair_i
 
     def evaluate(self, state: State, check_residual: bool = False) -> Evaluation:
         """Forces, velocities and shear rate at ``state`` (METHODS.md 2.8, steps 1-5)."""
@@ -326,23 +323,39 @@ class Engine:
         )
 
 
-def advance(state: State, ev: Evaluation, model: Model) -> State:
-    """Explicit Euler: x += U dt, xi_t += v_s t dt, offset += rate L_y dt; Verlet check.
+def _na_velocity(ev: Evaluation, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(translational velocity (N, 2), its non-affine part U - rate y x) of an evaluation."""
+    uv = ev.velocity.reshape(-1, 3)[:, :2]
+    na = uv.copy()
+    na[:, 0] -= ev.shear_rate * positions[:, 1]
+    return uv, na
 
-    The list is rebuilt when 2 max|non-affine displacement| + |strain since rebuild|
-    r_cut could exceed the skin (pair distances change by at most that much).
+
+def _slip_vector(ev: Evaluation) -> np.ndarray:
+    """(E, 2) slip velocity v_s t of every pair."""
+    return ev.slip[:, None] * np.column_stack((-ev.normal[:, 1], ev.normal[:, 0]))
+
+
+def _displace(
+    state: State,
+    dt: float,
+    rate: float,
+    velocity: np.ndarray,
+    na: np.ndarray,
+    base: Evaluation,
+    slip_vector: np.ndarray,
+    model: Model,
+    check_list: bool = True,
+) -> State:
+    """x += velocity dt, xi_t = base.xi_t + slip dt (contacts of ``base``), offset += rate L_y dt.
+
+    With ``check_list`` the Verlet list is rebuilt when 2 max|non-affine displacement|
+    + |strain since rebuild| r_cut could exceed the skin (no pair distance changes more).
     """
-    dt = ev.dt
-    rate = ev.shear_rate
-    n = state.radii.shape[0]
-    uv = ev.velocity.reshape(n, 3)
-    pos = state.positions + uv[:, :2] * dt
-    na = uv[:, :2].copy()
-    na[:, 0] -= rate * state.positions[:, 1]
+    pos = state.positions + velocity * dt
     disp_na = state.disp_na + na * dt
-    tangent = np.column_stack((-ev.normal[:, 1], ev.normal[:, 0]))
-    contact = (ev.contact_state != 0)[:, None]
-    xi_t = np.where(contact, ev.xi_t + (ev.slip * dt)[:, None] * tangent, 0.0)
+    contact = (base.contact_state != 0)[:, None]
+    xi_t = np.where(contact, base.xi_t + slip_vector * dt, 0.0)
     lx, ly = state.box
     offset, wraps = advance_offset(state.le_offset, rate, ly, dt, lx)
     shift = remap_image_shifts(state.shift, wraps) if wraps else state.shift
@@ -356,15 +369,50 @@ def advance(state: State, ev: Evaluation, model: Model) -> State:
         step=state.step + 1,
         shift=shift,
         xi_t=xi_t,
-        contact_state=ev.contact_state,
+        contact_state=base.contact_state,
         disp_na=disp_na,
     )
+    if not check_list:
+        return new
     r_cut = model.list_cutoff(float(state.radii.max()))
     moved = 2.0 * math.sqrt(float((disp_na**2).sum(axis=1).max()))
     moved += abs(strain - state.strain_rebuild) * r_cut
     if moved > model.skin:
         new = rebuild(new, model)
     return new
+
+
+def advance(state: State, ev: Evaluation, model: Model) -> State:
+    """Explicit Euler: x += U dt, xi_t += v_s t dt, offset += rate L_y dt; Verlet check."""
+    uv, na = _na_velocity(ev, state.positions)
+    return _displace(state, ev.dt, ev.shear_rate, uv, na, ev, _slip_vector(ev), model)
+
+
+def advance_pc(state: State, ev: Evaluation, engine: Engine) -> State:
+    """Predictor-corrector (Heun, LF_DEM's default): Euler to x*, then the mean velocity.
+
+    x_{n+1} = x_n + (U(x_n) + U(x*)) dt/2, likewise the offset (mean rate), the strain
+    and the tangential stretch (mean slip); dt from U(x_n). Two factorizations per step.
+    """
+    model = engine.model
+    dt = ev.dt
+    uv0, na0 = _na_velocity(ev, state.positions)
+    slip0 = _slip_vector(ev)
+    pred = _displace(state, dt, ev.shear_rate, uv0, na0, ev, slip0, model, check_list=False)
+    ev1 = engine.evaluate(pred)
+    uv1, na1 = _na_velocity(ev1, pred.positions)
+    rate = 0.5 * (ev.shear_rate + ev1.shear_rate)
+    return _displace(
+        state, dt, rate, 0.5 * (uv0 + uv1), 0.5 * (na0 + na1), ev,
+        0.5 * (slip0 + _slip_vector(ev1)), model,
+    )  # fmt: skip
+
+
+def step_forward(state: State, ev: Evaluation, engine: Engine, integrator: str) -> State:
+    """One step of the chosen integrator ('euler' or 'predictor_corrector')."""
+    if integrator == "predictor_corrector":
+        return advance_pc(state, ev, engine)
+    return advance(state, ev, engine.model)
 
 
 def rebuild(state: State, model: Model) -> State:
