@@ -140,8 +140,6 @@ def vertex_moves_cached(
             return n_acc, m, d_energy, OVERFLOW
         e_new, n_touched = scatter_energy(i, t0, t1, geometry, store, kargs, scratch, 1.0, touched)
         if n_touched > touched.shape[0]:
-            for q in range(touched.shape[0]):
-                scratch[touched[q]] = 0.0
             scratch[:] = 0.0
             return n_acc, m, d_energy, OVERFLOW
         e_old = e_site[i]
