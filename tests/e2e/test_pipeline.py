@@ -86,11 +86,19 @@ def test_report_has_summary_figures_paper_values_and_provenance(tiny_root: Path)
         "summary_mu_sim_vs_sigma",
         "summary_eta_r_vs_sigma",
         "summary_mc_traces",
-        "summary_viscosity",
-        "summary_flow_diagram",
-        "summary_mu_comparison",
-        "summary_eta_mu",
         "summary_mu_star_vs_sigma",
+        "summary_peak_height_vs_phi",
+        "summary_theta_1_vs_sigma",
+        "rheology_viscosity",
+        "rheology_flow_diagram",
+        "rheology_mu_comparison",
+        "rheology_eta_vs_mu",
+        "correlate_g2_map_phi0.76_sigma10",
+        "correlate_radial_fit_phi0.76_sigma10",
+        "tile_tiling_phi0.76_sigma10",
+        "tile_force_network_phi0.76_sigma10",
+        "mc_g2_comparison_phi0.76_sigma10",
+        "potential_potential_phi0.76_sigma10",
     ):
         assert wanted in names, wanted
     page = (tiny_root / "report" / "index.html").read_text(encoding="utf-8")

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from forcespace.montecarlo.cells import local_energy_change, scatter_energy
+from forcespace.montecarlo.cells import local_energy_change
 
 OK = 0
 OVERFLOW = 1
@@ -80,87 +80,6 @@ def vertex_moves(
             k_new = cell_count[c_new]
             if k_new >= cap:
                 return n_acc, m, d_energy, OVERFLOW
-            k_old = slot_of[i]
-            last = cell_count[c_old] - 1
-            j = cell_id[c_old, last]
-            cell_id[c_old, k_old] = j
-            cell_t[c_old, k_old, 0] = cell_t[c_old, last, 0]
-            cell_t[c_old, k_old, 1] = cell_t[c_old, last, 1]
-            slot_of[j] = k_old
-            cell_count[c_old] = last
-            cell_id[c_new, k_new] = i
-            cell_of[i] = c_new
-            slot_of[i] = k_new
-            cell_count[c_new] = k_new + 1
-        k = slot_of[i]
-        cell_t[c_new, k, 0] = t0
-        cell_t[c_new, k, 1] = t1
-        t[i, 0] = t0
-        t[i, 1] = t1
-        n_acc += 1
-        d_energy += de
-    return n_acc, picks.shape[0], d_energy, OK
-
-
-@njit(cache=True)
-def vertex_moves_cached(
-    t, geometry, store, reduced_inv, kargs, picks, normals, uniforms, step, factor, start,
-    e_site, scratch, touched,
-):  # pragma: no cover
-    """:func:`vertex_moves` with cached site energies E_i (``e_site``, (N,)).
-
-    E_i(old) is read from the cache, so a rejected move costs one traversal (around
-    the trial position) instead of two; an accepted move adds a second traversal
-    around the old position that updates E_j of every partner. ``scratch`` (N,) must
-    be zero on entry and is zero on return; ``touched`` is a work buffer. Returns as
-    :func:`vertex_moves`; status OVERFLOW also when ``touched`` was too small (the
-    caller enlarges it and resumes).
-    """
-    n_a, n_b = geometry[1], geometry[2]
-    cell_id, cell_t, cell_count, cell_of, slot_of = store
-    cap = cell_id.shape[1]
-    q00, q01, q10, q11 = reduced_inv[0, 0], reduced_inv[0, 1], reduced_inv[1, 0], reduced_inv[1, 1]
-    n_acc = 0
-    d_energy = 0.0
-    for m in range(start, picks.shape[0]):
-        i = picks[m]
-        dx = step * normals[m, 0]
-        dy = step * normals[m, 1]
-        t0 = t[i, 0] + q00 * dx + q01 * dy
-        t1 = t[i, 1] + q10 * dx + q11 * dy
-        t0 -= math.floor(t0)
-        t1 -= math.floor(t1)
-        if t0 >= 1.0:
-            t0 = 0.0
-        if t1 >= 1.0:
-            t1 = 0.0
-        c_new = min(int(t0 * n_a), n_a - 1) * n_b + min(int(t1 * n_b), n_b - 1)
-        c_old = cell_of[i]
-        if c_new != c_old and cell_count[c_new] >= cap:
-            return n_acc, m, d_energy, OVERFLOW
-        e_new, n_touched = scatter_energy(i, t0, t1, geometry, store, kargs, scratch, 1.0, touched)
-        if n_touched > touched.shape[0]:
-            scratch[:] = 0.0
-            return n_acc, m, d_energy, OVERFLOW
-        e_old = e_site[i]
-        reject = not math.isfinite(e_new)
-        de = math.nan
-        if not reject and math.isfinite(e_old):
-            de = factor * (e_new - e_old)
-            reject = de > 0.0 and uniforms[m] >= math.exp(-de)
-        if reject:
-            for q in range(n_touched):
-                scratch[touched[q]] = 0.0
-            continue
-        # accepted: E_j -= V(old), E_j += V(new) for every partner; E_i = e_new
-        scatter_energy(i, t[i, 0], t[i, 1], geometry, store, kargs, e_site, -1.0, touched[:0])
-        for q in range(n_touched):
-            j = touched[q]
-            e_site[j] += scratch[j]
-            scratch[j] = 0.0
-        e_site[i] = e_new
-        if c_new != c_old:
-            k_new = cell_count[c_new]
             k_old = slot_of[i]
             last = cell_count[c_old] - 1
             j = cell_id[c_old, last]

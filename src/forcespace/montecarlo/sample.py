@@ -26,15 +26,9 @@ import numpy as np
 
 from forcespace.errors import ParameterError
 from forcespace.montecarlo.box import box_area, box_derivative_map, mu_of_area, tiling_box
-from forcespace.montecarlo.cells import CellGrid, build_grid, regrow, site_energies
+from forcespace.montecarlo.cells import CellGrid, build_grid, regrow
 from forcespace.montecarlo.energy import grid_sums, pair_factor
-from forcespace.montecarlo.moves import (
-    OVERFLOW,
-    box_move_log_ratio,
-    tuned_step,
-    vertex_moves,
-    vertex_moves_cached,
-)
+from forcespace.montecarlo.moves import OVERFLOW, box_move_log_ratio, tuned_step, vertex_moves
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback, report
@@ -140,49 +134,32 @@ class _State:
     grid: CellGrid
     mu: float
     energy: float
-    e_site: np.ndarray | None = None  # cached site energies (None: recompute)
-    touched: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, np.int64))
 
 
 def _sweep(
     state: _State, potential: EffectivePotential, params: MonteCarloParams,
     rng: np.random.Generator, step: float, factor: float,
 ) -> int:  # fmt: skip
+    """N vertex moves (random picks); grows the cells on overflow and resumes."""
     n = params.n_vertices
     picks = rng.integers(0, n, size=n)
     normals = rng.standard_normal((n, 2))
     uniforms = rng.random(n)
     kargs = potential.kernel_args()
-    cached = potential.cutoff > 0
-    if cached and state.e_site is None:
-        g = state.grid
-        state.e_site = site_energies(g.geometry(), g.store(), g.t, kargs)
-    scratch = np.zeros(n if cached else 0)
     start, accepted = 0, 0
     while True:
         g = state.grid
-        if cached:
-            need = len(g.offsets) * g.cell_id.shape[1]
-            if state.touched.shape[0] < need:
-                state.touched = np.zeros(need, dtype=np.int64)
-            n_acc, start, d_e, status = vertex_moves_cached(
-                g.t, g.geometry(), g.store(), g.reduced_inv, kargs, picks, normals, uniforms,
-                step, factor, start, state.e_site, scratch, state.touched,
-            )  # fmt: skip
-        else:
-            n_acc, start, d_e, status = vertex_moves(
-                g.t, g.geometry(), g.store(), g.reduced_inv, kargs, picks, normals, uniforms,
-                step, factor, start,
-            )  # fmt: skip
+        n_acc, start, d_e, status = vertex_moves(
+            g.t, g.geometry(), g.store(), g.reduced_inv, kargs, picks, normals, uniforms,
+            step, factor, start,
+        )  # fmt: skip
         accepted += n_acc
         state.energy += d_e
         if status != OVERFLOW:
             break
         state.grid = regrow(g)
-        state.touched = np.zeros(2 * max(state.touched.shape[0], 1), dtype=np.int64)
-    if not math.isfinite(state.energy) or (cached and not np.isfinite(state.e_site).all()):
+    if not math.isfinite(state.energy):
         state.energy = factor * grid_sums(state.grid, potential)[0]
-        state.e_site = None
     return accepted
 
 
@@ -203,7 +180,7 @@ def _box_move(
         e_new - state.energy, params.n_vertices, params.f_p_star, a_old, a_new, state.mu, mu_new
     )
     if log_u < delta:
-        state.grid, state.mu, state.energy, state.e_site = grid_new, mu_new, e_new, None
+        state.grid, state.mu, state.energy = grid_new, mu_new, e_new
         return True
     return False
 

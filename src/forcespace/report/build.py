@@ -19,13 +19,13 @@ By default a study with a missing or incomplete result is refused
 from __future__ import annotations
 
 import csv
+import dataclasses
 import importlib
 import importlib.metadata
 import io
 import os
 import platform
 import tempfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +37,7 @@ from forcespace.report.figures import (
     Table,
     finite,
     render_png,
+    representative_points,
     stage_figures,
     state_table,
 )
@@ -143,7 +144,7 @@ def _summary_figures(results: StudyResults, summary: StudySummary) -> list[Repor
                 )
             )
     figures.extend(_mc_traces(results))
-    figures.extend(_rheology_figures(results, summary))
+    figures.extend(_g2_comparisons(results))
     return figures
 
 
@@ -181,12 +182,10 @@ def _mc_traces(results: StudyResults) -> list[ReportFigure]:
     ]
 
 
-def _rheology_figures(results: StudyResults, summary: StudySummary) -> list[ReportFigure]:
-    from forcespace.plots import report as plots
-
+def _rheology_tables(results: StudyResults, summary: StudySummary) -> dict[str, Table]:
+    """Tables behind the stage-7 figures of :mod:`forcespace.plots.rheology`, by plot name."""
     if not results.has("rheology") or not is_complete(results.task("rheology").path):
-        return []
-    task = results.task("rheology")
+        return {}
     flow = results.load("rheology")
     grid_rows = []
     for a, phi in enumerate(flow.phi):
@@ -205,12 +204,13 @@ def _rheology_figures(results: StudyResults, summary: StudySummary) -> list[Repo
     grid_table = Table(
         ("phi", "sigma", "mu*", "eta theory", "eta_r sim", "mu sim", "jammed"), tuple(grid_rows)
     )
+    sim_roots = flow.dst_roots_sim
     dst_rows = tuple(
         (
             phi,
             flow.max_slope[a],
             *(flow.dst_roots[a][:2]),
-            *(flow.dst_roots_sim[a][:2] if flow.dst_roots_sim is not None else (None, None)),
+            *(sim_roots[a][:2] if sim_roots is not None else (None, None)),
         )
         for a, phi in enumerate(flow.phi)
     )
@@ -227,39 +227,56 @@ def _rheology_figures(results: StudyResults, summary: StudySummary) -> list[Repo
             ("K (eta prefactor)", flow.eta_prefactor, ""),
         ),
     )
-    specs: list[tuple[str, str, Callable[[Any], Any], Table]] = [
-        ("viscosity", "Viscosity: simulation and theory", plots.plot_viscosity, grid_table),
-        ("eta_mu", "Simulated viscosity against mu - mu_c", plots.plot_eta_mu, grid_table),
-        ("flow_diagram", "DST flow diagram", plots.plot_flow_diagram, dst_table),
-    ]
+    return {
+        "viscosity": grid_table,
+        "eta_vs_mu": grid_table,
+        "mu_star": grid_table,
+        "flow_curves": grid_table,
+        "mu_comparison": scalars,
+        "flow_diagram": dst_table,
+        "dst_condition": dst_table,
+    }
+
+
+def _g2_comparisons(results: StudyResults) -> list[ReportFigure]:
+    """Seed Fig. 2c: g2 of the Monte Carlo vertex gas against the data's, per example point."""
+    from forcespace.correlation.g2 import pair_correlation
+
+    try:
+        from forcespace.plots.montecarlo import plot_g2_comparison
+    except ImportError:
+        return []
     figures = []
-    for fid, title, func, table in specs:
+    for point in representative_points(results.grid):
+        corr_task, mc_task = results.task("correlate", point), results.task("mc", point)
+        if not (is_complete(corr_task.path) and is_complete(mc_task.path)):
+            continue
+        target = results.load("correlate", point)
+        sampled = pair_correlation(results.load("mc", point).frames(), target.params)
+
+        def draw(fig: Any, target: Any = target, sampled: Any = sampled) -> None:
+            plot_g2_comparison(target, sampled, axes=fig.subplots(1, 3))
+
         figures.append(
             ReportFigure(
-                id=f"summary_{fid}",
-                title=title,
-                section="rheology",
-                png=render_png(lambda fig, func=func: func(flow, fig.add_subplot())),
-                stage="rheology",
-                keys=(task.key,),
-                params=task.params.canonical_json(),
-                paper=PAPER_TEXT.get(fid, ""),
-                table=table if fid != "flow_diagram" else dst_table,
+                id=f"mc_g2_comparison_{point.label}",
+                title=f"g2 of the Monte Carlo vertex gas against the data ({point.label})",
+                section="mc",
+                png=render_png(draw, (11.0, 3.6)),
+                stage="mc",
+                keys=(corr_task.key, mc_task.key),
+                params=mc_task.params.canonical_json(),
+                paper=PAPER_TEXT["g2_comparison"],
+                table=Table(
+                    ("quantity", "data", "Monte Carlo"),
+                    (
+                        ("frames", target.n_frames, sampled.n_frames),
+                        ("mean N_v", target.mean_n_v, sampled.mean_n_v),
+                        ("mean area", target.mean_area, sampled.mean_area),
+                    ),
+                ),
             )
         )
-    figures.append(
-        ReportFigure(
-            id="summary_mu_comparison",
-            title="mu: theory against simulation",
-            section="rheology",
-            png=render_png(lambda fig: plots.plot_mu_comparison(summary, fig.add_subplot())),
-            stage="calibrate",
-            keys=(results.task("calibrate").key,),
-            params=results.task("calibrate").params.canonical_json(),
-            paper=PAPER_TEXT["mu_comparison"],
-            table=scalars,
-        )
-    )
     return figures
 
 
@@ -314,6 +331,13 @@ def build_report(
     summary = collect_summary(results)
     report(progress, 1, 3, "stage figures")
     figures, skipped = stage_figures(results, summary)
+    tables = _rheology_tables(results, summary)
+    figures = [
+        dataclasses.replace(f, table=tables.get(f.id.removeprefix("rheology_"), f.table))
+        if f.stage == "rheology"
+        else f
+        for f in figures
+    ]
     report(progress, 2, 3, "summary figures")
     figures.extend(_summary_figures(results, summary))
     out = results.root / "report"

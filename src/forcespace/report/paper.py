@@ -78,10 +78,29 @@ PAPER_TEXT: dict[str, str] = {
     "(0.80, 100) and follow the same trends elsewhere.",
     "viscosity": "Paper (Fig. 4a): eta = K mu (mu - mu_c)^-2 with mu_c = mu*(0.80, 100) "
     "reproduces the simulated flow curves and their thickening.",
-    "eta_mu": "Paper: mu_c = 0.285 (the lowest simulated mu) for the eta-mu plot; "
+    "eta_vs_mu": "Paper: mu_c = 0.285 (the lowest simulated mu) for the eta-mu plot; "
     "eta ~ mu (mu - mu_c)^-2.",
     "flow_diagram": "Paper (Fig. 4b): two DST roots for 0.785 <= phi <= 0.8 with "
     "mu_c = mu*(0.80, 100).",
+    "g2_comparison": "Paper (Fig. 2c): the g2 of the Monte Carlo vertex gas overlays the "
+    "data's g2 (the test of the box map's orientation, METHODS.md 0 item 3).",
+    "g2_map": "Paper (Fig. 2a): anisotropic g2(h) with two lobes whose angles change with phi "
+    "and sigma, and a sharp clustering peak at h = 0.",
+    "radial_fit": "Paper (SI, phi = 0.76, sigma = 10): g2 = 1 + C(exp(1/(a + b h^2)) - 1) with "
+    "C = 5.17576, a = 0.438877, b = 43.8752 (H = 45.352, xi = 0.0595, I = 2.19693).",
+    "lobe_profile": "Paper (Fig. 2a): two lobes in the angular profile of g2; no angles given.",
+    "tiling": "Paper (Fig. 1b): the force tiling of a flowing suspension; larger polygons are "
+    "grains with higher stress.",
+    "force_network": "Paper (Fig. 1a): a sheared suspension of 2000 frictional disks with its "
+    "pair forces.",
+    "potential": "Paper: V2 = -ln(g2/g2_radial) plus the hard core (h_HC = 0.02) and a Fermi "
+    "cut-off at h_CO = 10, steepness 3.",
+    "nv_scaling": "Paper (SI): epsilon(mu, N_v) collapses as N_v^3 over N_v = 128 ... 1024 and "
+    "is extrapolated to N_v ~ 3000 (METHODS.md 0 item 6 doubts the collapse).",
+    "convergence": "Paper (SI): the mu-averaged epsilon settles for N_MC ~ 20,000.",
+    "epsilon": "Paper (SI, phi = 0.79, sigma = 5, mu = 0.33, N_v = 512): the energy per "
+    "vertex of uniform configurations.",
+    "free_energy": "Paper (Eq. 6): f(mu) = f_p* A(mu) - ln A(mu) + epsilon/N_v, minimum at mu*.",
     "eta_r": "Paper (SI): LF_DEM 2D monolayer, N = 2000, relative viscosity including the solvent.",
     "frictional_fraction": "Wyart-Cates: the frictional fraction rises from 0 to 1 across "
     "the thickening stress (main text).",

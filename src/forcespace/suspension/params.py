@@ -77,7 +77,7 @@ class SuspensionParams(Params):
     lub_regularization: float = 1e-3  # delta in 1/(xi + delta)
     lubrication: Literal["tangential", "normal"] = "tangential"
     disp_max: float = 1e-3  # largest non-affine displacement per step [a]
-    skin: float = 0.5  # Verlet skin of the pair list [a]
+    skin: float = 0.3  # Verlet skin of the pair list [a] (smaller: less fill in R)
     equilibration_strain: float = 1.0  # strain run before the first snapshot
     n_snapshots: int = 10  # snapshots recorded after equilibration
     snapshot_strain_interval: float = 0.1  # strain between snapshots

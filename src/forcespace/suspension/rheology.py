@@ -15,6 +15,7 @@ import numpy as np
 from forcespace.geometry.lees_edwards import sheared_box_cell, wrap_positions_velocities
 from forcespace.results import Provenance, Result
 from forcespace.suspension.snapshot import Snapshot
+from forcespace.suspension.step import Evaluation, State
 from forcespace.units import SIGMA0
 
 #: Stress parts, in the order of the (T, 4, 3) ``sigma_parts`` array.
@@ -101,7 +102,7 @@ class Rheology(Result):
         return float(np.sum(self.sigma_xy[m] * w) / np.sum(self.shear_rate[m] * w))
 
 
-def rheology_row(state, ev, target_code: float) -> tuple[list, np.ndarray]:
+def rheology_row(state: State, ev: Evaluation, target_code: float) -> tuple[list, np.ndarray]:
     """One row (scalars in COLUMNS order, stress parts (4, 3) [sigma0]) of an evaluated state."""
     parts = np.array([ev.stress[p] for p in STRESS_PARTS]) / SIGMA0
     total_xy = float(sum(ev.stress[p][1] for p in STRESS_PARTS))
@@ -143,7 +144,7 @@ def rheology_from_rows(rows: list, parts: list, provenance: Provenance) -> Rheol
     )
 
 
-def make_snapshot(state, ev, sigma: float | None) -> Snapshot:
+def make_snapshot(state: State, ev: Evaluation, sigma: float | None) -> Snapshot:
     """The Snapshot of an evaluated state: wrapped positions, interacting pairs, forces, drag."""
     lx, ly = state.box
     cell = sheared_box_cell(lx, ly, state.le_offset)
