@@ -69,9 +69,7 @@ class Params:
         unknown = sorted(set(mapping) - set(fields))
         if unknown:
             allowed = ", ".join(sorted(fields))
-            raise ParameterError(
-                f"unknown key {context}{unknown[0]!s}; allowed keys: {allowed}"
-            )
+            raise ParameterError(f"unknown key {context}{unknown[0]!s}; allowed keys: {allowed}")
         values: dict[str, Any] = {}
         for name, raw in mapping.items():
             values[name] = _coerce(f"{context}{name}", raw, hints[name])

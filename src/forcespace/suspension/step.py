@@ -288,20 +288,14 @@ class Engine:
             rhs_total = rate * b_h + f_rc
             scale = max(np.abs(rhs_total).max(), 1e-300)
             residual = float(np.abs(full @ u - rhs_total).max() / scale)
-        overlap = (
-            float(
-                max(
-                    0.0,
-                    -(
-                        np.linalg.norm(branch, axis=1)
-                        - state.radii[state.pair_i]
-                        - state.radii[state.pair_j]
-                    ).min(),
-                )
+        overlap = 0.0
+        if contact.any():  # h = xi (a_i + a_j)/2
+            h = (
+                gap[contact]
+                * 0.5
+                * (state.radii[state.pair_i[contact]] + state.radii[state.pair_j[contact]])
             )
-            if gap.size
-            else 0.0
-        )
+            overlap = float(max(0.0, -h.min()))
         return Evaluation(
             velocity=u,
             shear_rate=float(rate),
