@@ -13,7 +13,7 @@ In code units (lengths in a, forces in F0, rates in gamma_dot0) a stress of
 ``sigma`` [sigma0] is the force density ``sigma * SIGMA0`` [F0/a^2].
 
 >>> round(SIGMA0, 6)
-0.05305
+0.053052
 >>> stress_to_code(6 * math.pi)
 1.0
 """
