@@ -4,8 +4,9 @@ Measured once and cached (:func:`measure_rates`, a small JSON under the user's
 cache folder, keyed by the machine and forcespace's version), for one core:
 
 * ``simulate``: seconds per time step at ``n_ref`` particles (phi = 0.78,
-  sigma = 10); a step costs ~ N^1.2 (sparse Cholesky of the 3N x 3N resistance
-  matrix: DEPENDENCIES.md measures N^1.14 for CHOLMOD, plus linear pair terms);
+  sigma = 10, over 0.2 strain from a random start); a step costs ~ N^1.2
+  (sparse Cholesky of the 3N x 3N resistance matrix: DEPENDENCIES.md measures
+  N^1.14 for CHOLMOD, plus linear pair terms);
   steps per unit strain are LF_DEM's measured counts at disp_max = 1e-3
   (METHODS.md 10: about 9,000 at (0.76, 1), 33,900 at (0.78, 10), 48,000 at
   (0.78, 100)), interpolated as ln n = c0 + c1 (phi - 0.78) + c2 log10 sigma
@@ -276,7 +277,7 @@ def _best_time(func: Callable[[], Any], repeat: int = 2) -> float:
 
 
 def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) -> StageRates:
-    """Time short representative runs of every stage on this machine (about a minute)."""
+    """Time short representative runs of every stage on this machine (about 15 seconds)."""
     from forcespace.correlation.g2 import CorrelationParams, pair_correlation
     from forcespace.montecarlo.box import tiling_box
     from forcespace.montecarlo.energy import total_energy
@@ -288,20 +289,16 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     from forcespace.tiling.build import TilingParams, build_tilings
 
     report(progress, 0, 5, "simulate")
+    # 0.2 strain from a random start (a few thousand steps, a few seconds), one row per
+    # step, so that the per-step cost is that of a sheared, contact-rich configuration
     sp = SuspensionParams(
-        n_particles=n_ref,
-        phi=0.78,
-        sigma=10.0,
-        equilibration_strain=0.02,
-        n_snapshots=2,
-        snapshot_strain_interval=0.005,
-        record_interval=1,
-    )
+        n_particles=n_ref, phi=0.78, sigma=10.0, equilibration_strain=0.2, n_snapshots=2,
+        snapshot_strain_interval=0.01, record_interval=1, disp_max=3e-3,
+    )  # fmt: skip
     simulate(sp.replace(equilibration_strain=0.001, n_snapshots=1))  # compile
     start = time.perf_counter()
     traj = simulate(sp)
-    steps = max(1, len(traj.rheology.strain) * sp.record_interval)
-    step_s = (time.perf_counter() - start) / steps
+    step_s = (time.perf_counter() - start) / max(1, len(traj.rheology.strain))
 
     report(progress, 1, 5, "tile")
     build_tilings(traj.snapshots[:1], TilingParams())

@@ -102,6 +102,7 @@ def test_report_has_summary_figures_paper_values_and_provenance(tiny_root: Path)
     ):
         assert wanted in names, wanted
     page = (tiny_root / "report" / "index.html").read_text(encoding="utf-8")
+    assert "This study against the paper" in page
     for value in ("45.352", "0.0595", "2.19693", "5.17576", "6.5e-4", "0.785", "0.285", "15"):
         assert value in page, value
     for package in (

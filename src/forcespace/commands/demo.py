@@ -16,7 +16,7 @@ from pathlib import Path
 from forcespace.errors import ParameterError
 
 NAME = "demo"
-HELP = "run the built-in demo study end to end (about 10 minutes on 2 cores) and build its report"
+HELP = "run the built-in demo study end to end (about 7 minutes on 2 cores) and build its report"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -29,6 +29,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from forcespace.errors import DataFormatError
 from forcespace.io.hdf5 import is_complete
 from forcespace.progress import ProgressCallback, report
@@ -43,7 +45,7 @@ from forcespace.report.figures import (
 )
 from forcespace.report.html import render_html
 from forcespace.report.load import StudyResults, collect_summary, open_study
-from forcespace.report.paper import PAPER_REFERENCE_LINES, PAPER_TEXT
+from forcespace.report.paper import PAPER_REFERENCE_LINES, PAPER_TEXT, paper_value
 from forcespace.report.summary import COLUMNS, StudySummary
 
 __all__ = ["SECTIONS", "build_report", "software_versions"]
@@ -280,6 +282,87 @@ def _g2_comparisons(results: StudyResults) -> list[ReportFigure]:
     return figures
 
 
+def _nanmean(x: Any) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(np.mean(x[np.isfinite(x)])) if np.any(np.isfinite(x)) else float("nan")
+
+
+def _trend(summary: StudySummary, column: str) -> str:
+    """How many phi rows of ``column`` fall from the lowest to the highest sigma."""
+    values = summary.column(column)[0]
+    falls = total = 0
+    for phi in np.unique(summary.phi):
+        idx = np.flatnonzero(summary.phi == phi)
+        idx = idx[np.argsort(summary.sigma[idx])]
+        if idx.size >= 2 and np.all(np.isfinite(values[idx[[0, -1]]])):
+            total += 1
+            falls += int(values[idx[-1]] < values[idx[0]])
+    return f"falls in {falls} of {total} phi rows"
+
+
+def comparison_table(summary: StudySummary) -> Table:
+    """The study's headline numbers beside the paper's (METHODS.md section 8)."""
+    p_script = summary.column("p_script")[0]
+    n1_script = summary.column("n1_script")[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n1_ratio = _nanmean(np.abs(n1_script) / p_script)
+    sc = summary.scalars
+    rows: list[tuple[Any, ...]] = [
+        (
+            "sigma_box = mean Gamma_yy",
+            _nanmean(summary.column("sigma_box")[0]),
+            15.0,
+            "set by the force scale (decision 7)",
+        ),
+        ("|N1-script| / P-script", n1_ratio, "~0", "mean over state points"),
+        (
+            "N_v / N",
+            _nanmean(summary.column("n_v_per_particle")[0]),
+            "~1.5",
+            "N_v ~ 3000 at N = 2000; LF_DEM frames 1.33-1.48",
+        ),
+        ("f_p*", sc.get("f_p_star", float("nan")), 6.5e-4, "calibrated or fixed (decision 13)"),
+        ("mu_c (theory)", sc.get("mu_c", float("nan")), "mu*(0.80, 100)", ""),
+        (
+            "lowest simulated mu",
+            float(np.nanmin(summary.column("mu_sim")[0]))
+            if summary.has("mu_sim")
+            else float("nan"),
+            0.285,
+            "the paper's mu_c for eta(mu)",
+        ),
+        (
+            "phi_DST (theory)",
+            sc.get("phi_dst", float("nan")),
+            0.785,
+            "two DST roots for 0.785 <= phi <= 0.8",
+        ),
+        ("simulated mu against sigma", _trend(summary, "mu_sim"), "falls", "Fig. 3"),
+        ("theory mu* against sigma", _trend(summary, "mu_star"), "falls", "Fig. 3"),
+    ]
+    hit = np.flatnonzero(np.isclose(summary.phi, 0.76) & np.isclose(summary.sigma, 10.0))
+    if hit.size:
+        k = int(hit[0])
+        for name, label in (
+            ("fit_c", "C"),
+            ("fit_a", "a"),
+            ("fit_b", "b"),
+            ("peak_height", "H"),
+            ("xi_hwhm", "xi (HWHM)"),
+            ("intensity", "I"),
+        ):
+            ref = paper_value(name, 0.76, 10.0)
+            rows.append(
+                (
+                    f"radial fit at (0.76, 10): {label}",
+                    summary.column(name)[0][k],
+                    ref,
+                    "SI; H, xi, I derived in METHODS.md 8",
+                )
+            )
+    return Table(("quantity", "this study", "paper", "note"), tuple(rows))
+
+
 def _summary_csv(summary: StudySummary) -> str:
     out = io.StringIO()
     writer = csv.writer(out)
@@ -391,6 +474,7 @@ def build_report(
         results_table=results_table,
         study_text=results.study_file.read_text(encoding="utf-8"),
         versions=software_versions(),
+        comparison=comparison_table(summary),
     )
     index = out / "index.html"
     _write_text(index, page)

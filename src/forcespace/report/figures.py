@@ -180,10 +180,15 @@ def _title(name: str) -> str:
     return name.removeprefix("plot_").replace("_", " ")
 
 
+TABLE_STAGE: dict[str, str] = {"simulate": "summarize", "potential": "correlate"}
+"""Stage whose summary columns are tabled beside a stage's figures (default: itself)."""
+
+
 def _point_table(summary: StudySummary, stage: str, k: int) -> Table | None:
     rows = []
+    source = TABLE_STAGE.get(stage, stage)
     for col in COLUMNS:
-        if col.stage != stage:
+        if col.stage != source:
             continue
         values, errors = summary.column(col.name)
         ref = paper_value(col.name, float(summary.phi[k]), float(summary.sigma[k]))

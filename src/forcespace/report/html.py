@@ -85,6 +85,7 @@ def render_html(
     study_text: str,
     versions: Mapping[str, str],
     notes: Sequence[str] = (),
+    comparison: Table | None = None,
 ) -> str:
     """The whole page; ``sections`` are ``(heading, intro, figures)``."""
     parts = [
@@ -97,6 +98,9 @@ def render_html(
         _table(overview),
     ]
     parts.extend(f"<p>{html.escape(n)}</p>" for n in notes)
+    if comparison is not None:
+        parts.append("<h2>This study against the paper</h2>")
+        parts.append(_table(comparison))
     for heading, intro, figures in sections:
         if not figures:
             continue

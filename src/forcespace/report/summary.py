@@ -77,7 +77,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("mc_energy", "mc", r"$\langle U\rangle/N_v$ (Monte Carlo)"),
     Column("mc_acceptance", "mc", "vertex acceptance (Monte Carlo)"),
     Column("mu_star_raw", "freeenergy", r"$\mu^*$ at the stage's own $f_p^*$"),
-    Column("mu_star", "calibrate", r"$\mu^*$ (theory, calibrated $f_p^*$)"),
+    Column("mu_star", "calibrate", r"$\mu^*$ (theory, at the grid's $f_p^*$)"),
 )
 """Every summary column, in table order."""
 
