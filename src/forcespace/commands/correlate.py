@@ -12,7 +12,6 @@ time. Parameters come from ``--params`` (a TOML file whose keys are the fields o
 from __future__ import annotations
 
 import argparse
-import tomllib
 from collections.abc import Iterator
 from pathlib import Path
 from types import SimpleNamespace
@@ -20,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from forcespace.commands._config import read_stage_table
 from forcespace.errors import DataFormatError
 
 NAME = "correlate"
@@ -86,14 +86,7 @@ def build_params(args: argparse.Namespace) -> Any:
     """CorrelationParams from ``--params`` and the flags (flags win)."""
     from forcespace.correlation.g2 import CorrelationParams
 
-    table: dict[str, Any] = {}
-    if args.params is not None:
-        try:
-            with open(args.params, "rb") as handle:
-                doc = tomllib.load(handle)
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise DataFormatError(f"{args.params}: cannot read TOML ({exc})") from exc
-        table = dict(doc.get("correlation", doc))
+    table = read_stage_table(args.params, "correlate", "correlation")
     for name in _FLAGS:
         value = getattr(args, name)
         if value is not None:

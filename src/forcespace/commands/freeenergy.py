@@ -10,11 +10,9 @@ saved :class:`~forcespace.potential.model.EffectivePotential`. Parameters come f
 from __future__ import annotations
 
 import argparse
-import tomllib
 from pathlib import Path
-from typing import Any
 
-from forcespace.errors import DataFormatError
+from forcespace.commands._config import read_stage_table
 
 NAME = "freeenergy"
 HELP = "free energy f(mu) and mu* of one state point (paper's, mechanical and NPT estimators)"
@@ -41,16 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
 
 
-def _table(path: Path | None) -> dict[str, Any]:
-    if path is None:
-        return {}
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise DataFormatError(f"{path}: cannot read TOML ({exc})") from exc
-    return dict(data.get("freeenergy", data))
-
-
 def run(args: argparse.Namespace) -> int:
     """Compute, save and summarize the free-energy curve."""
     from forcespace.freeenergy.curve import FreeEnergyParams, free_energy
@@ -58,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.potential.model import EffectivePotential
     from forcespace.progress import tqdm_progress
 
-    table = _table(args.params)
+    table = read_stage_table(args.params, "freeenergy")
     for flag in _FLAGS:
         value = getattr(args, flag)
         if value is not None:

@@ -10,11 +10,10 @@ is an EffectivePotential result file, or one of the analytic test potentials
 from __future__ import annotations
 
 import argparse
-import tomllib
 from pathlib import Path
 from typing import Any
 
-from forcespace.errors import DataFormatError
+from forcespace.commands._config import read_stage_table
 
 NAME = "mc"
 HELP = "Metropolis Monte Carlo of the vertex gas in the tiling box (stage 5)"
@@ -44,16 +43,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
 
 
-def _table(path: Path | None) -> dict[str, Any]:
-    if path is None:
-        return {}
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise DataFormatError(f"{path}: cannot read TOML ({exc})") from exc
-    return dict(data.get("montecarlo", data))
-
-
 def _potential(spec: str) -> Any:
     from forcespace.potential import analytic
     from forcespace.potential.model import EffectivePotential
@@ -70,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.montecarlo.sample import MonteCarloParams, monte_carlo
     from forcespace.progress import tqdm_progress
 
-    mapping = _table(args.params)
+    mapping = read_stage_table(args.params, "mc", "montecarlo")
     mapping.update({k: getattr(args, k) for k in _FLAGS if getattr(args, k) is not None})
     params = MonteCarloParams.from_mapping(mapping)
     potential = _potential(args.potential)

@@ -14,12 +14,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-import tomllib
 import typing
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from forcespace.errors import DataFormatError, ParameterError
+from forcespace.commands._config import read_stage_table
+from forcespace.errors import ParameterError
+
+if TYPE_CHECKING:
+    from forcespace.suspension.params import SuspensionParams
 
 NAME = "simulate"
 HELP = "shear a 2D dense suspension (LF_DEM model) and record snapshots"
@@ -67,27 +70,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         )
 
 
-def _read_config(path: Path) -> dict[str, Any]:
-    try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
-    except OSError as exc:
-        raise DataFormatError(f"{path}: cannot read configuration ({exc.strerror})") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise DataFormatError(f"{path}: invalid TOML ({exc})") from exc
-    table = data.get("suspension", data)
-    if not isinstance(table, dict):
-        raise DataFormatError(f"{path}: [suspension] must be a table")
-    return {k: v for k, v in table.items() if not isinstance(v, dict)}
-
-
-def build_params(args: argparse.Namespace):
+def build_params(args: argparse.Namespace) -> SuspensionParams:
     """SuspensionParams from the config file and the command-line options."""
     from forcespace.suspension.params import SuspensionParams
 
     values: dict[str, Any] = {}
     if args.config is not None:
-        values.update(_read_config(args.config))
+        values.update(read_stage_table(args.config, "simulate", "suspension"))
     for f in _fields():
         v = getattr(args, f"p_{f.name}", None)
         if v is not None:
