@@ -10,10 +10,9 @@ interrupted demo resumes), builds the report with
 from __future__ import annotations
 
 import argparse
-import shutil
 from pathlib import Path
 
-from forcespace.errors import ParameterError
+from forcespace.commands._config import keep_study_file
 
 NAME = "demo"
 HELP = "run the built-in demo study end to end (about 7 minutes on 2 cores) and build its report"
@@ -39,20 +38,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
 
 
-def prepare_root(root: Path, study_file: Path) -> Path:
-    """Copy ``study_file`` to ``<root>/study.toml``; refuse a folder of another study."""
-    root.mkdir(parents=True, exist_ok=True)
-    copy = root / "study.toml"
-    text = study_file.read_text(encoding="utf-8")
-    if copy.is_file() and copy.read_text(encoding="utf-8") != text:
-        raise ParameterError(
-            f"{copy} holds another study; choose another --root or remove that folder"
-        )
-    if not copy.is_file():
-        shutil.copyfile(study_file, copy)
-    return copy
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the demo study, build its report, print one line."""
     from forcespace.progress import tqdm_progress
@@ -63,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.study.runner import run_study
 
     root = args.root.resolve()
-    copy = prepare_root(root, study_path(args.study))
+    copy = keep_study_file(study_path(args.study), root, replace=False)
     study = load_study(copy, registry=REGISTRY)
     progress, close = (None, None) if args.no_progress else tqdm_progress(study.name)
     try:

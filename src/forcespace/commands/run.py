@@ -16,12 +16,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from forcespace.commands._config import keep_study_file
 from forcespace.errors import ForcespaceError
 
 NAME = "run"
 HELP = "run a study (every stage at every state point), skipping finished tasks"
 
-PIPELINE_MODULE = "forcespace.study.pipeline"
+DEFAULT_PIPELINE_MODULE = "forcespace.study.pipeline"
+PIPELINE_MODULE = DEFAULT_PIPELINE_MODULE
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,6 +54,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--dry-run", action="store_true", help="list the tasks, compute nothing")
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
+    parser.add_argument(
+        "--no-report",
+        action="store_true",
+        help="do not build <root>/report/index.html at the end of a full run",
+    )
 
 
 def load_pipeline() -> tuple[Sequence[Any], Mapping[str, str] | None]:
@@ -91,6 +98,9 @@ def run(args: argparse.Namespace) -> int:
         n_done = sum(is_complete(t.path) for t in tasks)
         print(f"{study.name}: {len(tasks)} tasks, {n_done} done, {len(tasks) - n_done} to do")
         return 0
+    full_pipeline = args.point is None and PIPELINE_MODULE == DEFAULT_PIPELINE_MODULE
+    if full_pipeline:
+        study_copy = keep_study_file(args.study, root)
     progress, close = (None, None) if args.no_progress else tqdm_progress(study.name)
     try:
         outcome = run_study(
@@ -109,4 +119,9 @@ def run(args: argparse.Namespace) -> int:
         f"{study.name}: {len(outcome.computed)} tasks computed, {len(outcome.skipped)} already "
         f"done ({outcome.scheduler}); results in {outcome.root / 'results'}"
     )
+    if full_pipeline and not args.no_report:
+        from forcespace.report import build_report
+
+        index = build_report(outcome.root, study_copy)
+        print(f"{study.name}: report in {index}")
     return 0

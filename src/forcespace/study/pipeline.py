@@ -247,12 +247,31 @@ def physical_box(series: TilingSeries) -> tuple[int, float]:
     return max(2, round(series.mean_n_v)), series.mean_sigma
 
 
+def data_mu(series: TilingSeries, lo: float, hi: float) -> float:
+    """The tiling box parameter mu of the data, from the mean area: A = sigma^2 (1/mu^2 - 1).
+
+    Clipped into (lo, hi) (the Monte Carlo's allowed mu range).
+    """
+    sigma = series.mean_sigma
+    area = float(np.mean([t.area for t in series.tilings]))
+    mu = 1.0 / math.sqrt(1.0 + area / sigma**2)
+    eps = 1e-6 * (hi - lo)
+    return float(min(max(mu, lo + eps), hi - eps))
+
+
 def compute_mc(ctx: TaskContext) -> Result:
-    """Stage 5: NPT Monte Carlo of the vertex gas at the physical N_v and sigma."""
+    """Stage 5: Monte Carlo of the vertex gas at the physical N_v and sigma.
+
+    The chain starts in the data's own tiling box (the mean area of the point's
+    tilings), so that an NVT run (``ensemble = "nvt"``) samples the gas at the data's
+    density, the fair comparison of the paper's Fig. 2c, and an NPT run starts there.
+    """
     from forcespace.montecarlo.sample import monte_carlo
 
-    n_v, sigma = physical_box(ctx.upstream["tile"])
-    params = ctx.params.replace(n_vertices=n_v, sigma=sigma, seed=task_seed(ctx))
+    series = ctx.upstream["tile"]
+    n_v, sigma = physical_box(series)
+    mu0 = data_mu(series, ctx.params.mu_min, ctx.params.mu_max)
+    params = ctx.params.replace(n_vertices=n_v, sigma=sigma, mu_init=mu0, seed=task_seed(ctx))
     return monte_carlo(ctx.upstream["potential"], params, progress=ctx.progress)
 
 
@@ -290,7 +309,7 @@ def compute_calibrate(ctx: TaskContext) -> Result:
     else:
         k = _calibration_index(phi, sigma, params)
         target = sims[k].mu
-        f, f_err = calibrate_f_p_star(curves[k], target)
+        f, f_err = calibrate_f_p_star(curves[k], target, curves[k].params.calibrate_with)
     at_f = [reweight(c, f) for c in curves]
     return Calibration(
         mode=params.mode, f_p_star=float(f), f_p_star_err=float(f_err),
