@@ -89,3 +89,17 @@ def test_moves_track_the_energy_exactly(counting):
         direct = total_energy(state.grid.s, state.mu, 15.0, SMOOTH, counting)
         assert state.energy == pytest.approx(direct, rel=1e-10)
     assert n_accepted > 0
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.6])
+def test_batched_energies_equal_one_by_one(mu):
+    """total_energies reuses one cell geometry; it must equal total_energy bit for bit,
+    also when a configuration overflows the first configuration's cell capacity."""
+    from forcespace.montecarlo.energy import total_energies
+
+    rng = np.random.default_rng(5)
+    pot = gaussian_potential(1.0, 1.0, 4.0)
+    batch = rng.random((6, 80, 2))
+    batch[3, :40] = 0.5 + 1e-3 * rng.random((40, 2))  # a crowded cell: forces a regrow
+    one_by_one = [total_energy(s, mu, 15.0, pot, "seed_double") for s in batch]
+    assert np.array_equal(total_energies(batch, mu, 15.0, pot, "seed_double"), one_by_one)

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from forcespace.errors import ParameterError
 from forcespace.freeenergy.parallel import map_tasks
 from forcespace.freeenergy.statistics import effective_sample_size, zwanzig, zwanzig_error
-from forcespace.montecarlo.energy import total_energy
+from forcespace.montecarlo.energy import total_energies
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback
 from forcespace.results import Provenance, Result
@@ -78,8 +78,13 @@ def uniform_energies(
     if potential.cutoff <= 0:
         out[:] = 0.0
         return out
-    for n in range(n_mc):
-        out[n] = total_energy(rng.random((n_v, 2)), mu, sigma, potential, pair_counting)
+    # draw in chunks of ~2^20 coordinates: the same random stream as one draw per
+    # configuration, and one cell-list geometry per chunk (total_energies)
+    chunk = max(1, 2**19 // max(n_v, 1))
+    for start in range(0, n_mc, chunk):
+        k = min(chunk, n_mc - start)
+        batch = rng.random((k, n_v, 2))
+        out[start : start + k] = total_energies(batch, mu, sigma, potential, pair_counting)
     return out
 
 

@@ -82,7 +82,8 @@ class CellGrid:
 
 
 @njit(cache=True)
-def _fill(t, n_a, n_b, cell_id, cell_t, cell_count, cell_of, slot_of):  # pragma: no cover
+def fill_cells(t, n_a, n_b, cell_id, cell_t, cell_count, cell_of, slot_of):  # pragma: no cover
+    """Put the reduced coordinates ``t`` (N, 2) into the cells; False if a cell overflows."""
     cap = cell_id.shape[1]
     cell_count[:] = 0
     for i in range(t.shape[0]):
@@ -175,7 +176,7 @@ def build_grid(
     cell_count = np.zeros(n_a * n_b, dtype=np.int64)
     cell_of = np.empty(n, dtype=np.int64)
     slot_of = np.empty(n, dtype=np.int64)
-    _fill(t, n_a, n_b, cell_id, cell_t, cell_count, cell_of, slot_of)
+    fill_cells(t, n_a, n_b, cell_id, cell_t, cell_count, cell_of, slot_of)
     return CellGrid(
         matrix=matrix, reduced=reduced, reduced_inv=np.linalg.inv(reduced), unimodular=uni,
         t=t, n_a=n_a, n_b=n_b, k_a=k_a, k_b=k_b, cutoff=float(cutoff),

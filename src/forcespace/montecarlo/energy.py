@@ -26,7 +26,7 @@ import numpy as np
 
 from forcespace.errors import ParameterError
 from forcespace.montecarlo.box import box_derivative_map, tiling_box
-from forcespace.montecarlo.cells import CellGrid, build_grid, pair_sums
+from forcespace.montecarlo.cells import CellGrid, build_grid, fill_cells, pair_sums
 from forcespace.params import require_choice
 from forcespace.potential.model import EffectivePotential
 
@@ -77,6 +77,44 @@ def total_energy(
     s = _check_s(s)
     grid = build_grid(s, tiling_box(mu, sigma), potential.cutoff)
     return pair_factor(pair_counting) * grid_sums(grid, potential)[0]
+
+
+def total_energies(
+    s_batch: np.ndarray,
+    mu: float,
+    sigma: float,
+    potential: EffectivePotential,
+    pair_counting: str = "once",
+) -> np.ndarray:
+    """U of many configurations ``s_batch`` (K, N, 2) in the same box M(mu, sigma), (K,).
+
+    Equal to ``[total_energy(s, mu, sigma, potential, pair_counting) for s in s_batch]``
+    (bit for bit), but the cell-list geometry is built once for the box and only
+    refilled per configuration, so the cost is that of the pair sums alone (the seed's
+    uniform-sampling estimator, METHODS.md 6.1, evaluates ~10^6 such configurations).
+    """
+    s_batch = np.asarray(s_batch, dtype=np.float64)
+    if s_batch.ndim != 3 or s_batch.shape[2] != 2:
+        raise ParameterError(f"s_batch must have shape (K, N, 2), got {s_batch.shape}")
+    out = np.zeros(s_batch.shape[0])
+    if potential.cutoff <= 0 or s_batch.shape[0] == 0 or s_batch.shape[1] == 0:
+        return out
+    factor = pair_factor(pair_counting)
+    kargs = potential.kernel_args()
+    dmap = np.zeros((2, 2))
+    grid = build_grid(s_batch[0], tiling_box(mu, sigma), potential.cutoff)
+    to_reduced = np.rint(np.linalg.inv(grid.unimodular)).astype(np.float64).T
+    for k, s in enumerate(s_batch):
+        if k:
+            t = s @ to_reduced
+            t -= np.floor(t)
+            t[t >= 1.0] = 0.0
+            grid.t = t
+            if not fill_cells(t, grid.n_a, grid.n_b, *grid.store()):
+                grid = build_grid(s, grid.matrix, grid.cutoff, capacity=2 * grid.cell_id.shape[1])
+        energy, _ = pair_sums(grid.geometry(), grid.store(), grid.t, kargs, dmap)
+        out[k] = factor * 0.5 * energy
+    return out
 
 
 def du_dmu(

@@ -166,11 +166,20 @@ def task_seed(ctx: TaskContext) -> int:
 
 
 def compute_simulate(ctx: TaskContext) -> Result:
-    """Stage 1: simulate the state point (seed derived from the study seed and point)."""
+    """Stage 1: simulate the state point (seed derived from the study seed and point).
+
+    The run checkpoints into the task's scratch folder every ``checkpoint_interval``
+    strain, so a killed study resumes a long simulation where it stopped (bit for bit
+    the same trajectory as an uninterrupted run).
+    """
     from forcespace.suspension.run import simulate
 
     params = ctx.params.replace(seed=task_seed(ctx))
-    return simulate(params, progress=ctx.progress)
+    checkpoint = None
+    if ctx.scratch is not None:
+        ctx.scratch.mkdir(parents=True, exist_ok=True)
+        checkpoint = ctx.scratch / "checkpoint.h5"
+    return simulate(params, progress=ctx.progress, checkpoint=checkpoint)
 
 
 def compute_summarize(ctx: TaskContext) -> Result:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import shutil
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -49,6 +50,9 @@ class TaskContext:
     ``upstream`` maps each upstream stage name to its result; for a study-wide
     task consuming a per-point stage it is the tuple of results in grid order.
     ``seed`` is the task's derived seed (use :meth:`rng`), ``key`` its content key.
+    ``scratch`` is a folder private to the task (``<root>/scratch/<stage>/<key>``) for
+    checkpoints of long computations: it survives a crash, so a resumed task can pick
+    up where it stopped, and it is removed once the task's result is saved.
     """
 
     stage: str
@@ -58,6 +62,7 @@ class TaskContext:
     seed: int
     key: str
     progress: ProgressCallback | None = None
+    scratch: Path | None = None
 
     def rng(self) -> np.random.Generator:
         """A fresh ``numpy.random.Generator`` seeded with :attr:`seed`."""
@@ -253,6 +258,7 @@ def execute_task(
         seed=task.seed,
         key=task.key,
         progress=progress,
+        scratch=scratch_path(task),
     )
     result = compute(context)
     if not dataclasses.is_dataclass(result) or isinstance(result, type):
@@ -261,7 +267,14 @@ def execute_task(
         provenance = Provenance.make(task.stage, task.params, task.upstream_keys, task.seed)
         result = dataclasses.replace(result, provenance=provenance)
     save_result(result, task.path)
+    shutil.rmtree(context.scratch, ignore_errors=True)
     return task.key
+
+
+def scratch_path(task: Task) -> Path:
+    """The task's private scratch folder, ``<root>/scratch/<stage>/<key>`` (not created)."""
+    root = task.path.parents[2]
+    return root / "scratch" / task.stage / task.key
 
 
 class _Tally:
