@@ -182,10 +182,23 @@ def compute_simulate(ctx: TaskContext) -> Result:
     return simulate(params, progress=ctx.progress, checkpoint=checkpoint)
 
 
+def time_weighted_mean(values: np.ndarray, dt: np.ndarray, n_blocks: int) -> tuple[float, float]:
+    """(sum v dt / sum dt, its batch-means standard error over ``n_blocks`` blocks).
+
+    Each block's own time-weighted mean enters the error; the leftover rows of an
+    uneven split go to the last blocks, so every row is used exactly once.
+
+    >>> time_weighted_mean(np.array([1.0, 1.0, 3.0, 3.0]), np.array([1.0, 1.0, 1.0, 1.0]), 2)
+    (2.0, 1.0)
+    """
+    blocks = np.array_split(np.arange(values.size), n_blocks)
+    means = np.array([np.sum(values[b] * dt[b]) / np.sum(dt[b]) for b in blocks])
+    mean = float(np.sum(values * dt) / np.sum(dt))
+    return mean, float(np.std(means, ddof=1) / math.sqrt(len(blocks)))
+
+
 def compute_summarize(ctx: TaskContext) -> Result:
     """Steady-state averages of the simulation (batch means over the recorded window)."""
-    from forcespace.stats import block_average
-
     traj = ctx.upstream["simulate"]
     params: SummaryParams = ctx.params  # type: ignore[assignment]
     rh = traj.rheology
@@ -198,8 +211,7 @@ def compute_summarize(ctx: TaskContext) -> Result:
 
     def weighted(values: np.ndarray) -> tuple[float, float]:
         """Time-weighted mean of ``values`` with a batch-means error."""
-        v = values[mask] * dt / dt.mean()
-        return block_average(v, n_blocks)
+        return time_weighted_mean(values[mask], dt, n_blocks)
 
     sxy, sxy_e = weighted(rh.sigma_xy)
     rate, rate_e = weighted(rh.shear_rate)
