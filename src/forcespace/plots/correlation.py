@@ -71,8 +71,11 @@ def g2_norm(
 ) -> Normalize:
     """A colour scale centred on g2 = 1 shared by ``results``.
 
-    ``spread``: half-range of the scale (default: the largest |g2 - 1| over the maps,
-    within ``extent`` of the origin if given, ignoring the clustering peak |h| < 0.5).
+    ``spread``: half-range of the scale (default: the 99th percentile of |g2 - 1| over
+    the maps, within ``extent`` of the origin if given, ignoring the clustering peak
+    |h| < 0.5, and at most 1 so that the scale starts at g2 >= 0). A percentile, not the
+    maximum, so that a few noisy bins do not wash out the anisotropy; the saturated
+    clustering peak is the price.
     """
     if spread is None:
         spread = 0.0
@@ -83,8 +86,8 @@ def g2_norm(
             if extent is not None:
                 keep &= r <= extent
             if np.any(keep):
-                spread = max(spread, float(np.nanmax(np.abs(corr.g2[keep] - 1.0))))
-        spread = spread or 1.0
+                spread = max(spread, float(np.nanpercentile(np.abs(corr.g2[keep] - 1.0), 99)))
+        spread = min(spread, 1.0) or 1.0
     return TwoSlopeNorm(vcenter=1.0, vmin=1.0 - spread, vmax=1.0 + spread)
 
 
