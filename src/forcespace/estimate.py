@@ -19,8 +19,8 @@ cache folder, keyed by the machine and forcespace's version), for one core:
 * ``mc`` and the NVT/NPT parts of ``freeenergy``: seconds per sweep of ``n_v_ref``
   vertices with the paper's cut-off (h_CO = 10), ~ N_v^2;
 * the ``paper`` free-energy estimator: seconds per total-energy evaluation of a
-  uniform configuration of ``n_v_ref`` vertices, ~ N_v^2, times
-  len(mu_grid) * sum_k n_mc[k] (N_v[k]/n_v_ref)^2.
+  uniform configuration of ``energy_eval_n_v`` = 1024 vertices (batched), ~ N_v^2, times
+  len(mu_grid) * sum_k n_mc[k] (N_v[k]/energy_eval_n_v)^2.
 
 The physical N_v (set by the pipeline from the tilings) is taken as
 :data:`N_V_PER_PARTICLE` N (LF_DEM frames give 1.33-1.48; the paper about 1.5).
@@ -80,6 +80,7 @@ N_V_PER_PARTICLE = 1.45
 """Physical vertices per particle (LF_DEM frames: 1.33-1.48, METHODS.md 10)."""
 
 SIMULATE_EXPONENT = 1.2
+PAPER_EVAL_N_V = 1024  # size at which the paper estimator's energy evaluation is timed
 TILE_EXPONENT = 1.1
 PAIR_EXPONENT = 2.0
 
@@ -108,6 +109,7 @@ class StageRates:
     potential_s: float
     mc_sweep_s: float
     energy_eval_s: float
+    energy_eval_n_v: int = 300  # N_v of the uniform configurations behind energy_eval_s
     machine: str = ""
     forcespace_version: str = __version__
     measured: str = ""
@@ -243,7 +245,7 @@ def estimate_study(study: Any, rates: StageRates | None = None) -> CostEstimate:
         evals = 0.0
         if "paper" in fe.estimators:
             evals = len(fe.mu_grid) * sum(
-                m * (v / rates.n_v_ref) ** PAIR_EXPONENT
+                m * (v / rates.energy_eval_n_v) ** PAIR_EXPONENT
                 for v, m in zip(fe.paper_n_v, fe.paper_n_mc)
             )
             fe_s += n_points * evals * rates.energy_eval_s
@@ -280,7 +282,7 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     """Time short representative runs of every stage on this machine (about 15 seconds)."""
     from forcespace.correlation.g2 import CorrelationParams, pair_correlation
     from forcespace.montecarlo.box import tiling_box
-    from forcespace.montecarlo.energy import total_energy
+    from forcespace.montecarlo.energy import total_energies
     from forcespace.montecarlo.sample import MonteCarloParams, monte_carlo
     from forcespace.potential.analytic import hard_core_potential
     from forcespace.potential.invert import PotentialParams, effective_potential
@@ -323,9 +325,11 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     )
     monte_carlo(potential, mp.replace(n_sweeps=2))
     sweep_s = _best_time(lambda: monte_carlo(potential, mp)) / mp.n_sweeps
-    s = rng.random((n_v_ref, 2))
-    total_energy(s, 0.36, 15.0, potential)
-    eval_s = _best_time(lambda: [total_energy(s, 0.36, 15.0, potential) for _ in range(20)]) / 20
+    # the seed's estimator evaluates batches of uniform configurations (total_energies);
+    # timed at its largest size, where the pair sums dominate the per-batch overhead
+    batch = rng.random((20, PAPER_EVAL_N_V, 2))
+    total_energies(batch[:2], 0.36, 15.0, potential)
+    eval_s = _best_time(lambda: total_energies(batch, 0.36, 15.0, potential)) / len(batch)
     report(progress, 5, 5, "done")
     return StageRates(
         simulate_step_s=step_s,
@@ -336,6 +340,7 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
         potential_s=pot_s,
         mc_sweep_s=sweep_s,
         energy_eval_s=eval_s,
+        energy_eval_n_v=PAPER_EVAL_N_V,
         machine=f"{platform.node()} {platform.machine()} {os.cpu_count()} cpu",
         measured=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     )
