@@ -24,6 +24,7 @@ def tiny_root(tmp_path_factory: pytest.TempPathFactory) -> Path:
     study = root / "study.toml"
     shutil.copyfile(study_path("tiny"), study)
     args = ["run", str(study), "--root", str(root), "--scheduler", "serial", "--no-progress"]
+    args.append("--no-report")  # built below by `forcespace report`, as a user would
     assert main(args) == 0
     assert main(["report", str(root)]) == 0
     return root

@@ -41,6 +41,7 @@ def _start(study: Path, root: Path) -> subprocess.Popen[bytes]:
         "--scheduler",
         "serial",
         "--no-progress",
+        "--no-report",
     ]
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 

@@ -29,7 +29,10 @@ def test_every_result_exists_and_loads(tiny_root: Path) -> None:
     results = open_study(tiny_root)
     stages = {t.stage for t in results.tasks}
     assert stages == {s.name for s in PIPELINE}
-    assert len(results.tasks) == 7 * len(results.grid) + 2
+    per_point = sum(s.scope == "point" for s in PIPELINE)
+    per_study = sum(s.scope == "study" for s in PIPELINE)
+    assert (per_point, per_study) == (8, 2)
+    assert len(results.tasks) == per_point * len(results.grid) + per_study
     for task in results.tasks:
         assert is_complete(task.path), task.label
         load_result(task.path)

@@ -2,8 +2,8 @@
 
 Per state point (phi, sigma)::
 
-    simulate -> tile -> correlate -> potential -> mc
-                  \\                       \\-> freeenergy
+    simulate -> tile -> correlate -> potential -> refine -> mc
+                  \\                                 \\-> freeenergy
                    \\-> (N_v, sigma_box used by mc and freeenergy)
     simulate -> summarize (steady-state rheology of the simulation)
 
@@ -13,6 +13,8 @@ Over the whole grid::
 
 What the pipeline decides, so that every stage sees the physical state:
 
+* ``refine`` is optional iterative Boltzmann inversion (off by default: the paper's
+  bare potential goes through unchanged);
 * the Monte Carlo and the free energy run at the state point's physical number of
   vertices (the rounded mean N_v of its tilings) and at its tiling box
   sigma = mean Gamma_yy (decision 7 makes this sigma_box = 15);
@@ -111,6 +113,51 @@ class SimulatedRheology(Result):
     contacts_per_particle: float
     max_overlap: float  # [a]
     strain_span: float  # strain averaged over
+    provenance: Provenance = dataclasses.field(default_factory=Provenance)
+
+    SCHEMA_VERSION: ClassVar[int] = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class RefineParams(Params):
+    """Optional iterative Boltzmann inversion of the potential (METHODS.md 5.1; stage ``refine``).
+
+    ``n_iterations = 0`` (the default, the paper's choice) passes the bare potential
+    V2 = -ln(g2/g2(|h|)) through unchanged. Otherwise each iteration samples the vertex
+    gas at the data's own box (N_v, sigma_box and the mean tiling area of the point)
+    and updates V <- V + alpha ln(g_MC/g_data); the best potential is kept.
+    """
+
+    STAGE: ClassVar[str] = "refine"
+
+    n_iterations: int = 0
+    alpha: float = 0.3  # IBI damping
+    r_max: float = 10.0  # |h| range of the g2 distance [force_scale]
+    ensemble: str = "nvt"  # "nvt": at the data's box; "npt": with box moves at f_p_star
+    n_sweeps: int = 500
+    n_tune_sweeps: int = 100
+    record_every: int = 10
+    n_saved_frames: int = 20  # configurations whose g2 is compared with the data's
+    seed: int = 0
+
+    def validate(self) -> None:
+        require_range("n_iterations", self.n_iterations, 0, None)
+        require_range("alpha", self.alpha, 0.0, 1.0, lo_open=True)
+        require_range("r_max", self.r_max, 0.0, None, lo_open=True)
+        require_choice("ensemble", self.ensemble, ("nvt", "npt"))
+        require_range("n_sweeps", self.n_sweeps, 1, None)
+        require_range("n_tune_sweeps", self.n_tune_sweeps, 0, None)
+        require_range("record_every", self.record_every, 1, None)
+        require_range("n_saved_frames", self.n_saved_frames, 1, None)
+
+
+@dataclasses.dataclass(frozen=True)
+class RefinedPotential(Result):
+    """The potential used downstream (Monte Carlo, free energy) and its IBI history."""
+
+    potential: Result  # EffectivePotential
+    refined: bool  # False: the bare potential (n_iterations = 0)
+    history: Result | None = None  # RefinementHistory (distance to the data g2 per step)
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     SCHEMA_VERSION: ClassVar[int] = 1
@@ -280,6 +327,30 @@ def data_mu(series: TilingSeries, lo: float, hi: float) -> float:
     return float(min(max(mu, lo + eps), hi - eps))
 
 
+def compute_refine(ctx: TaskContext) -> Result:
+    """Optional IBI of the point's potential against its own g2 (see :class:`RefineParams`)."""
+    params: RefineParams = ctx.params  # type: ignore[assignment]
+    bare = ctx.upstream["potential"]
+    if params.n_iterations == 0:
+        return RefinedPotential(potential=bare, refined=False)
+    from forcespace.montecarlo.refine import refine_potential
+    from forcespace.montecarlo.sample import MonteCarloParams
+
+    series = ctx.upstream["tile"]
+    n_v, sigma = physical_box(series)
+    mc = MonteCarloParams(
+        n_vertices=n_v, sigma=sigma, mu_init=data_mu(series, 0.0, 1.0),
+        ensemble=params.ensemble, n_sweeps=params.n_sweeps, n_tune_sweeps=params.n_tune_sweeps,
+        record_every=params.record_every, n_saved_frames=params.n_saved_frames,
+        seed=task_seed(ctx),
+    )  # fmt: skip
+    best, history = refine_potential(
+        bare, ctx.upstream["correlate"], mc, None, params.n_iterations, params.alpha,
+        params.r_max, progress=ctx.progress,
+    )  # fmt: skip
+    return RefinedPotential(potential=best, refined=True, history=history)
+
+
 def compute_mc(ctx: TaskContext) -> Result:
     """Stage 5: Monte Carlo of the vertex gas at the physical N_v and sigma.
 
@@ -293,7 +364,7 @@ def compute_mc(ctx: TaskContext) -> Result:
     n_v, sigma = physical_box(series)
     mu0 = data_mu(series, ctx.params.mu_min, ctx.params.mu_max)
     params = ctx.params.replace(n_vertices=n_v, sigma=sigma, mu_init=mu0, seed=task_seed(ctx))
-    return monte_carlo(ctx.upstream["potential"], params, progress=ctx.progress)
+    return monte_carlo(ctx.upstream["refine"].potential, params, progress=ctx.progress)
 
 
 def compute_freeenergy(ctx: TaskContext) -> Result:
@@ -302,7 +373,7 @@ def compute_freeenergy(ctx: TaskContext) -> Result:
 
     n_v, sigma = physical_box(ctx.upstream["tile"])
     params = ctx.params.replace(n_v=n_v, sigma=sigma, seed=task_seed(ctx))
-    return free_energy(ctx.upstream["potential"], params, progress=ctx.progress)
+    return free_energy(ctx.upstream["refine"].potential, params, progress=ctx.progress)
 
 
 def _calibration_index(phi: np.ndarray, sigma: np.ndarray, params: CalibrationParams) -> int:
@@ -389,8 +460,9 @@ PIPELINE: tuple[Stage, ...] = (
     Stage("tile", "tile", ("simulate",), "point", compute_tile),
     Stage("correlate", "correlate", ("tile",), "point", compute_correlate),
     Stage("potential", "potential", ("correlate",), "point", compute_potential),
-    Stage("mc", "mc", ("potential", "tile"), "point", compute_mc),
-    Stage("freeenergy", "freeenergy", ("potential", "tile"), "point", compute_freeenergy),
+    Stage("refine", "refine", ("potential", "correlate", "tile"), "point", compute_refine),
+    Stage("mc", "mc", ("refine", "tile"), "point", compute_mc),
+    Stage("freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy),
     Stage("calibrate", "calibrate", ("freeenergy", "summarize"), "study", compute_calibrate),
     Stage("rheology", "rheology", ("calibrate", "summarize"), "study", compute_rheology),
 )
@@ -400,6 +472,7 @@ REGISTRY: Mapping[str, str] = MappingProxyType(
     {
         **STAGE_PARAMS,
         "summarize": "forcespace.study.pipeline:SummaryParams",
+        "refine": "forcespace.study.pipeline:RefineParams",
         "calibrate": "forcespace.study.pipeline:CalibrationParams",
     }
 )
