@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from forcespace.suspension import kernels
 from forcespace.suspension.resistance import (
     CholeskySolver,
     Pattern,
@@ -13,7 +12,7 @@ from forcespace.suspension.resistance import (
     cholmod_available,
     resolve_solver,
 )
-from forcespace.suspension.step import Engine, advance
+from forcespace.suspension.step import Engine, advance, pair_terms
 
 from .conftest import make_state
 
@@ -22,24 +21,7 @@ BACKENDS = ["qdldl", "splu"] + (["cholmod"] if cholmod_available() else [])
 
 def _matrix(state, m):
     pat = Pattern(state.radii.shape[0], state.pair_i, state.pair_j)
-    out = kernels.pair_terms(
-        state.positions,
-        state.radii,
-        state.pair_i,
-        state.pair_j,
-        state.shift,
-        state.cell_matrix,
-        state.xi_t,
-        state.contact_state,
-        m.kn,
-        m.kt,
-        m.mu_f,
-        m.t_c,
-        m.delta,
-        m.gap_max,
-        m.debye,
-        m.tangential,
-    )
+    out = pair_terms(state, m)
     data = assemble(
         state.radii,
         state.pair_i,

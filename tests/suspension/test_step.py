@@ -9,7 +9,7 @@ import pytest
 
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.rheology import make_snapshot
-from forcespace.suspension.step import Engine, Model, advance, initial_state
+from forcespace.suspension.step import Engine, Model, advance, initial_state, pair_terms
 from forcespace.units import SIGMA0
 
 
@@ -37,7 +37,6 @@ def test_isolated_sphere_moves_with_the_flow():
 
 def test_two_spheres_pushed_together_follow_reynolds():
     """Force F pushing two unit disks together: approach speed F/(1/2 + 1/(4(xi+delta)))."""
-    from forcespace.suspension import kernels
 
     for xi in (0.005, 0.05, 0.2):
         state, m = _two(2.0 + xi, control="rate", shear_rate=1.0)
@@ -51,24 +50,7 @@ def test_two_spheres_pushed_together_follow_reynolds():
         expected = f / (0.5 + 1.0 / (4.0 * (xi + m.delta)))
         assert approach == pytest.approx(expected, rel=1e-10)
         # and the lubrication force on the pair matches the same law
-        terms = kernels.pair_terms(
-            state.positions,
-            state.radii,
-            state.pair_i,
-            state.pair_j,
-            state.shift,
-            state.cell_matrix,
-            state.xi_t,
-            state.contact_state,
-            m.kn,
-            m.kt,
-            m.mu_f,
-            m.t_c,
-            m.delta,
-            m.gap_max,
-            m.debye,
-            m.tangential,
-        )
+        terms = pair_terms(state, m)
         assert terms[4][0, 0] == pytest.approx(0.25 / (xi + m.delta), rel=1e-12)
 
 
@@ -131,24 +113,7 @@ def test_lees_edwards_images_see_the_affine_flow(dense_state):
     u[:, 0] = rate * state.positions[:, 1]
     u[:, 2] = -0.5 * rate
     u = u.ravel()
-    terms = kernels.pair_terms(
-        state.positions,
-        state.radii,
-        state.pair_i,
-        state.pair_j,
-        state.shift,
-        state.cell_matrix,
-        state.xi_t,
-        state.contact_state,
-        m.kn,
-        m.kt,
-        m.mu_f,
-        m.t_c,
-        m.delta,
-        m.gap_max,
-        m.debye,
-        m.tangential,
-    )
+    terms = pair_terms(state, m)
     normal, branch, _, active, coef = terms[:5]
     args = (state.pair_i, state.pair_j, state.shift, normal, coef, active)
     f, _, _ = kernels.resistive_forces(u, rate, state.box[1], *args)

@@ -173,6 +173,21 @@ def initial_state(
     )
 
 
+def pair_terms(state: State, model: Model) -> tuple:
+    """Per-pair geometry, resistance coefficients and spring/repulsion forces of ``state``.
+
+    The one call of :func:`forcespace.suspension.kernels.pair_terms` with the model's
+    constants; returns its tuple (normal, branch, gap, active, coef, f_spring, f_rep,
+    tq_spring, xi_t, contact_state).
+    """
+    m = model
+    return kernels.pair_terms(
+        state.positions, state.radii, state.pair_i, state.pair_j, state.shift,
+        state.cell_matrix, state.xi_t, state.contact_state, m.kn, m.kt, m.mu_f, m.t_c,
+        m.delta, m.gap_max, m.debye, m.tangential,
+    )  # fmt: skip
+
+
 class Engine:
     """Caches the resistance pattern and the symbolic factorization of one pair list."""
 
@@ -195,29 +210,11 @@ class Engine:
         m = self.model
         self._prepare(state)
         pat, solver = self.pattern, self.solver
-        cell = state.cell_matrix
         lx, ly = state.box
         area = lx * ly
         n = state.radii.shape[0]
-        (normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_t, cstate) = (
-            kernels.pair_terms(
-                state.positions,
-                state.radii,
-                state.pair_i,
-                state.pair_j,
-                state.shift,
-                cell,
-                state.xi_t,
-                state.contact_state,
-                m.kn,
-                m.kt,
-                m.mu_f,
-                m.t_c,
-                m.delta,
-                m.gap_max,
-                m.debye,
-                m.tangential,
-            )
+        (normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_t, cstate) = pair_terms(
+            state, m
         )
         data = assemble(
             state.radii,
