@@ -103,8 +103,11 @@ def _uniform_point(
         potential, mu, n_v, n_mc, sigma, np.random.default_rng(seed), pair_counting
     )
     finite = u[np.isfinite(u)]
-    mean = float(finite.mean()) if finite.size else math.inf
-    sd = float(finite.std(ddof=1)) if finite.size > 1 else math.nan
+    # the smooth hard core gives finite energies up to ~1e170 (heavy tails, METHODS.md
+    # 6.2): their spread may overflow to inf, which is the honest value, not a warning
+    with np.errstate(over="ignore", invalid="ignore"):
+        mean = float(finite.mean()) if finite.size else math.inf
+        sd = float(finite.std(ddof=1)) if finite.size > 1 else math.nan
     running = [zwanzig(u[:c]) for c in checkpoints]
     return (zwanzig(u), zwanzig_error(u), effective_sample_size(u), mean, sd, *running)
 
