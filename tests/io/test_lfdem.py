@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import functools
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,13 +11,12 @@ import pytest
 from forcespace.errors import DataFormatError
 from forcespace.io.lfdem import load_lfdem, read_lfdem, read_lfdem_parameters, read_lfdem_table
 from forcespace.tiling.build import TilingParams, build_tiling, build_tilings
+from sample_paths import LFDEM_INT as INT
+from sample_paths import LFDEM_PAR as PAR
+from sample_paths import LFDEM_SAMPLE as SAMPLE
+from sample_paths import requires_lfdem_sample
 
-SAMPLE = Path(__file__).resolve().parents[3] / "shared" / "lfdem-sample"
-if not SAMPLE.exists():
-    SAMPLE = Path("/work/shared/lfdem-sample")
-PAR = SAMPLE / "par_D2N500VF0.76_stress10r.dat"
-INT = SAMPLE / "int_D2N500VF0.76_stress10r.dat"
-pytestmark = pytest.mark.skipif(not PAR.exists(), reason="LF_DEM sample not available")
+pytestmark = requires_lfdem_sample
 
 
 @functools.lru_cache(maxsize=2)

@@ -10,19 +10,16 @@ METHODS.md 2.4), hence the percent-level scatter.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from forcespace.suspension import kernels, laws
+from sample_paths import LFDEM_INT as INT
+from sample_paths import LFDEM_PAR as PAR
+from sample_paths import requires_lfdem_sample
 
-SAMPLE = Path("/work/shared/lfdem-sample")
-PAR = SAMPLE / "par_D2N500VF0.76_stress10r.dat"
-INT = SAMPLE / "int_D2N500VF0.76_stress10r.dat"
 
-
-@pytest.mark.skipif(not PAR.exists(), reason="LF_DEM sample not available")
+@requires_lfdem_sample
 def test_lubrication_matches_lfdem_output():
     from forcespace.io.lfdem import load_lfdem
 
@@ -57,7 +54,7 @@ def test_lubrication_matches_lfdem_output():
         assert np.median(np.abs(fn_ours - fn_ref) / np.abs(fn_ref)) < 0.05
 
 
-@pytest.mark.skipif(not PAR.exists(), reason="LF_DEM sample not available")
+@requires_lfdem_sample
 def test_normal_contact_force_matches_lfdem_output():
     """Spring k_n abar |h| plus normal dashpot 4 k_n t_c (k_n = 2000) against LF_DEM's F_cn."""
     from forcespace.io.lfdem import load_lfdem

@@ -13,6 +13,7 @@ import pytest
 
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.run import simulate
+from sample_paths import LFDEM_INT, LFDEM_PAR, requires_lfdem_sample
 
 pytestmark = pytest.mark.slow
 
@@ -106,10 +107,7 @@ def test_shear_thickening_at_phi_078():
     assert res[1.0][2] <= 0.03 and res[100.0][2] <= 0.03
 
 
-LFDEM_SAMPLE = "/work/shared/lfdem-sample/par_D2N500VF0.76_stress10r.dat"
-
-
-@pytest.mark.skipif(not __import__("os").path.exists(LFDEM_SAMPLE), reason="no LF_DEM sample")
+@requires_lfdem_sample
 def test_steady_state_matches_lfdem_reference_run():
     """N = 500, phi = 0.76, sigma = 10, 0.8 strain from a random start: the number of
     contacts (mean over 0.4-0.8) is within 10% of LF_DEM's steady frames (mean 466 at
@@ -118,8 +116,7 @@ def test_steady_state_matches_lfdem_reference_run():
     465 contacts: steady within about 0.5 strain."""
     from forcespace.io.lfdem import load_lfdem
 
-    base = LFDEM_SAMPLE.rsplit("/", 1)[0]
-    run = load_lfdem(LFDEM_SAMPLE, base + "/int_D2N500VF0.76_stress10r.dat")
+    run = load_lfdem(LFDEM_PAR, LFDEM_INT)
     ref_contacts = np.mean([(s.contact_state != 0).sum() for s in run.snapshots])
     ref_eta = np.mean([s.sigma / s.shear_rate for s in run.snapshots])
     p = SuspensionParams(n_particles=500, phi=0.76, sigma=10.0, equilibration_strain=0.8,

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,10 +11,8 @@ import pytest
 from forcespace.commands import tile
 from forcespace.errors import DataFormatError
 from forcespace.tiling.build import ForceTiling
-
-SAMPLE = Path("/work/shared/lfdem-sample")
-PAR = SAMPLE / "par_D2N500VF0.76_stress10r.dat"
-INT = SAMPLE / "int_D2N500VF0.76_stress10r.dat"
+from sample_paths import LFDEM_INT as INT
+from sample_paths import LFDEM_PAR as PAR
 
 
 def _args(*argv: str) -> argparse.Namespace:

@@ -25,16 +25,14 @@ forces, b = -B f, misses the Stokes drag d_i = -a_i (U_i - gamma_dot y_i x-hat) 
 about 2 F_cn at both particles; flipping the sign of F_cn removes the mismatch.
 Contacts are flipped greedily where that cuts the pair's mismatch tenfold.
 
-The sample frames of ``shared/lfdem-sample`` load as
+The sample frames of ``shared/lfdem-sample`` load as (checked on the real files in
+``tests/io/test_lfdem.py``)
 
->>> import pathlib
->>> d = pathlib.Path("/work/shared/lfdem-sample")
->>> if d.exists():
-...     run = load_lfdem(d / "par_D2N500VF0.76_stress10r.dat", d / "int_D2N500VF0.76_stress10r.dat")
-...     print(len(run.snapshots), run.snapshots[0].n_particles, run.header.n_particles)
-... else:
-...     print(3, 500, 500)
-3 500 500
+>>> d = Path("shared/lfdem-sample")
+>>> par, int_ = d / "par_D2N500VF0.76_stress10r.dat", d / "int_D2N500VF0.76_stress10r.dat"
+>>> run = load_lfdem(par, int_)  # doctest: +SKIP
+>>> len(run.snapshots), run.snapshots[0].n_particles  # doctest: +SKIP
+(3, 500)
 """
 
 from __future__ import annotations
