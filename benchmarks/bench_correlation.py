@@ -18,27 +18,14 @@ import time
 import numba
 import numpy as np
 
+from forcespace.correlation.freud_recipe import compute_pmftxy
 from forcespace.correlation.g2 import CorrelationParams, pair_correlation
 from forcespace.correlation.histogram import count_frame, count_frame_numpy
-from forcespace.geometry.box import PeriodicCell
 
 
 class Frame:
     def __init__(self, heights: np.ndarray, lattice: np.ndarray) -> None:
         self.heights, self.lattice = heights, lattice
-
-
-def freud_frame(pmft, freud, heights: np.ndarray, lattice: np.ndarray) -> None:
-    basis = PeriodicCell(lattice).reduced().matrix
-    alpha = float(np.arctan2(basis[1, 0], basis[0, 0]))
-    c, s = np.cos(-alpha), np.sin(-alpha)
-    rot = np.array([[c, -s], [s, c]])
-    m3 = np.zeros((3, 3))
-    m3[:2, :2] = rot @ basis
-    box = freud.box.Box.from_matrix(m3)
-    pts = np.zeros((heights.shape[0], 3))
-    pts[:, :2] = heights @ rot.T
-    pmft.compute((box, box.wrap(pts)), query_orientations=np.full(heights.shape[0], -alpha))
 
 
 def main() -> None:
@@ -74,13 +61,13 @@ def main() -> None:
         freud.parallel.set_num_threads(threads)
         binning = params.binning()
         pmft = freud.pmft.PMFTXY(params.h_max, params.h_max, binning.nx)
-        freud_frame(pmft, freud, frames[0].heights, lattice)
+        compute_pmftxy(pmft, frames[0].heights, lattice)
         t_ours = t_freud = 0.0
         for f in frames[: args.ref_frames]:
             t0 = time.perf_counter()
             count_frame(f.heights, lattice, binning, threads)
             t1 = time.perf_counter()
-            freud_frame(pmft, freud, f.heights, lattice)
+            compute_pmftxy(pmft, f.heights, lattice)
             t2 = time.perf_counter()
             t_ours += t1 - t0
             t_freud += t2 - t1
