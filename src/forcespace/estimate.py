@@ -31,7 +31,7 @@ about 310 core-hours (:data:`LFDEM_PAPER_CORE_HOURS`).
 >>> rates = StageRates(simulate_step_s=2e-3, n_ref=200, tile_frame_s=0.01,
 ...                    correlate_frame_s=0.01, n_v_ref=300, potential_s=0.1,
 ...                    mc_sweep_s=2e-3, energy_eval_s=5e-4)
->>> round(steps_per_strain(0.78, 10.0, 1e-3))
+>>> round(lfdem_steps_per_strain(0.78, 10.0, 1e-3))
 33900
 >>> from forcespace.studies import study_path
 >>> from forcespace.study.config import load_study
@@ -70,7 +70,7 @@ __all__ = [
     "load_rates",
     "measure_rates",
     "rates_path",
-    "steps_per_strain",
+    "lfdem_steps_per_strain",
 ]
 
 LFDEM_PAPER_CORE_HOURS = 310.0
@@ -90,7 +90,7 @@ _C0 = math.log(33_900) - _C2
 _C1 = (_C0 - math.log(9_000)) / 0.02
 
 
-def steps_per_strain(phi: float, sigma: float, disp_max: float) -> float:
+def lfdem_steps_per_strain(phi: float, sigma: float, disp_max: float) -> float:
     """LF_DEM's steps per unit strain at (phi, sigma), scaled by 1e-3/disp_max."""
     if sigma <= 0 or disp_max <= 0:
         raise ParameterError(f"sigma={sigma} and disp_max={disp_max} must be positive")
@@ -208,7 +208,7 @@ def estimate_study(study: Any, rates: StageRates | None = None) -> CostEstimate:
     n_v: list[float] = []
     for point, p in zip(grid, sims):
         strain = p.equilibration_strain + p.n_snapshots * p.snapshot_strain_interval
-        steps = strain * steps_per_strain(point.phi, point.sigma, p.disp_max)
+        steps = strain * lfdem_steps_per_strain(point.phi, point.sigma, p.disp_max)
         sim_s += steps * rates.simulate_step_s * (p.n_particles / rates.n_ref) ** SIMULATE_EXPONENT
         tile_s += (
             p.n_snapshots * rates.tile_frame_s * (p.n_particles / rates.n_ref) ** TILE_EXPONENT

@@ -15,7 +15,7 @@ from forcespace.estimate import (
     StageRates,
     estimate_study,
     load_rates,
-    steps_per_strain,
+    lfdem_steps_per_strain,
 )
 from forcespace.studies import available_studies, study_path
 from forcespace.study.config import load_study
@@ -56,10 +56,10 @@ def test_shipped_studies_load_and_the_paper_study_is_the_papers() -> None:
 
 
 def test_steps_per_strain_reproduces_the_lfdem_counts() -> None:
-    assert steps_per_strain(0.76, 1.0, 1e-3) == pytest.approx(9000)
-    assert steps_per_strain(0.78, 10.0, 1e-3) == pytest.approx(33900)
-    assert steps_per_strain(0.78, 100.0, 1e-3) == pytest.approx(48000)
-    assert steps_per_strain(0.78, 10.0, 2e-3) == pytest.approx(33900 / 2)
+    assert lfdem_steps_per_strain(0.76, 1.0, 1e-3) == pytest.approx(9000)
+    assert lfdem_steps_per_strain(0.78, 10.0, 1e-3) == pytest.approx(33900)
+    assert lfdem_steps_per_strain(0.78, 100.0, 1e-3) == pytest.approx(48000)
+    assert lfdem_steps_per_strain(0.78, 10.0, 2e-3) == pytest.approx(33900 / 2)
 
 
 def test_estimate_scales_with_size_and_strain() -> None:
@@ -70,7 +70,7 @@ def test_estimate_scales_with_size_and_strain() -> None:
     # Simulation: 35 points, 21 strain units each, 2000 particles
     expected = (
         sum(
-            21.0 * steps_per_strain(p.phi, p.sigma, 1e-3) * 2e-3 * 10.0**SIMULATE_EXPONENT
+            21.0 * lfdem_steps_per_strain(p.phi, p.sigma, 1e-3) * 2e-3 * 10.0**SIMULATE_EXPONENT
             for p in paper.grid
         )
         / 3600

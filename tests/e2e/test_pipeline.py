@@ -29,15 +29,25 @@ def test_every_result_exists_and_loads(tiny_root: Path) -> None:
     results = open_study(tiny_root)
     stages = {t.stage for t in results.tasks}
     assert stages == {s.name for s in PIPELINE}
+    per_replica = sum(s.scope == "replica" for s in PIPELINE)
     per_point = sum(s.scope == "point" for s in PIPELINE)
     per_study = sum(s.scope == "study" for s in PIPELINE)
-    assert (per_point, per_study) == (8, 2)
-    assert len(results.tasks) == per_point * len(results.grid) + per_study
+    assert (per_replica, per_point, per_study) == (1, 7, 2)
+    replicas = results.study.replicas
+    assert replicas == 2  # the tiny study runs two replicas per point
+    n_tasks = (per_point + per_replica * replicas) * len(results.grid) + per_study
+    assert len(results.tasks) == n_tasks
     for task in results.tasks:
         assert is_complete(task.path), task.label
         load_result(task.path)
     flow = results.load("rheology")
     assert flow.mu_star.shape == (2, 2)
+    # the replicas are independent trajectories that share the point's snapshots
+    point = results.grid[0]
+    sims = [load_result(t.path) for t in results.tasks if t.stage == "simulate" and t.point == point]
+    assert [len(s.snapshots) for s in sims] == [2, 1]
+    assert not np.array_equal(sims[0].snapshots[0].positions, sims[1].snapshots[0].positions)
+    assert len(results.load("tile", point).tilings) == 3
 
 
 def test_rerun_skips_every_task(tiny_root: Path) -> None:

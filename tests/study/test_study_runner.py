@@ -12,7 +12,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from toy_study_stages import TOY_REGISTRY, TOY_STAGES, Stage, ToySample, compute_fail
+from toy_study_stages import (
+    REPLICA_STAGES,
+    TOY_REGISTRY,
+    TOY_STAGES,
+    Stage,
+    ToySample,
+    compute_fail,
+)
 
 from forcespace.errors import ConvergenceError, ParameterError
 from forcespace.io.hdf5 import is_complete, load_result
@@ -22,13 +29,15 @@ from forcespace.study.runner import plan_study, run_study
 HERE = Path(__file__).parent
 
 
-def make_study(points=((0.5, 1), (0.5, 10), (0.6, 10)), seed=11, n=8):
+def make_study(points=((0.5, 1), (0.5, 10), (0.6, 10)), seed=11, n=8, replicas=None):
     data = {
         "name": "toy",
         "seed": seed,
         "grid": {"points": [list(p) for p in points]},
         "sample": {"n": n},
     }
+    if replicas is not None:
+        data["grid"]["replicas"] = replicas
     return study_from_mapping(data, registry=TOY_REGISTRY)
 
 
@@ -222,3 +231,64 @@ def test_scheduler_address_runs_and_propagates_failures(tmp_path) -> None:
         with pytest.raises(ConvergenceError, match="toy failure"):
             run_study(study, broken, tmp_path / "remote", scheduler=cluster.scheduler_address)
     assert not list((tmp_path / "remote" / "results").glob("broken/*.h5"))
+
+
+def test_one_replica_keeps_the_per_point_keys(tmp_path) -> None:
+    per_point = plan_study(make_study(), TOY_STAGES, tmp_path)
+    one = plan_study(make_study(replicas=1), REPLICA_STAGES, tmp_path)
+    keys = [(t.key, t.seed) for t in per_point if t.stage == "sample"]
+    assert [(t.key, t.seed) for t in one if t.stage == "sample"] == keys
+    assert [t.label for t in one if t.stage == "sample"][0] == "sample[phi0.5_sigma1]"
+
+
+def test_replicas_run_apart_and_are_pooled_in_order(tmp_path) -> None:
+    study = make_study(replicas=3)
+    run = run_study(study, REPLICA_STAGES, tmp_path, scheduler="serial")
+    samples = [r for r in run.records if r.stage == "sample"]
+    assert len(samples) == 9 and len(run.records) == 9 + 3 + 1 + 1
+    assert [r.replica for r in samples] == [0, 1, 2] * 3
+    tasks = plan_study(study, REPLICA_STAGES, tmp_path)
+    assert tasks[1].label == "sample[phi0.5_sigma1#1]"
+    assert len({t.seed for t in tasks if t.stage == "sample"}) == 9  # independent draws
+    point = study.grid[1]
+    replica_values = [run.load("sample", point, r).values for r in range(3)]
+    assert not np.array_equal(replica_values[0], replica_values[1])
+    np.testing.assert_array_equal(run.load("pool", point).values, np.concatenate(replica_values))
+    every = run.load("every").means  # points in grid order, each point's replicas together
+    expected = [np.mean(run.load("sample", p, r).values) for p in study.grid for r in range(3)]
+    np.testing.assert_allclose(every, expected, rtol=1e-15)
+    assert run.load("sample", point).values.tobytes() == replica_values[0].tobytes()
+    with pytest.raises(ParameterError, match="replica 3"):
+        run.record("sample", point, 3)
+    # more replicas: new keys, nothing reused by mistake
+    more = plan_study(make_study(replicas=4), REPLICA_STAGES, tmp_path)
+    assert not {t.key for t in more} & {r.key for r in run.records}
+    again = run_study(study, REPLICA_STAGES, tmp_path)
+    assert not again.computed
+
+
+def test_replicas_on_a_local_dask_cluster_match_serial(tmp_path) -> None:
+    pytest.importorskip("distributed")
+    study = make_study(replicas=2)
+    serial = run_study(study, REPLICA_STAGES, tmp_path / "serial", scheduler="serial")
+    dask_run = run_study(study, REPLICA_STAGES, tmp_path / "dask", scheduler="local", n_workers=2)
+    assert_same_results(serial, dask_run)
+
+
+@pytest.mark.parametrize("value", [0, -1, 1.5, True, "2"])
+def test_bad_replica_counts_are_refused(value) -> None:
+    with pytest.raises(ParameterError, match="grid.replicas"):
+        make_study(replicas=value)
+
+
+def test_dask_workers_forward_each_task_s_own_progress(tmp_path, monkeypatch) -> None:
+    pytest.importorskip("distributed")
+    monkeypatch.setenv("FORCESPACE_TOY_DELAY", "1.0")  # the task outlives its first event
+    lines: list[str] = []
+    run_study(
+        make_study(), TOY_STAGES, tmp_path, scheduler="local", n_workers=2,
+        progress=lambda d, t, info: lines.append(info),
+    )  # fmt: skip
+    inner = [line for line in lines if "square[" in line]
+    assert any("0/2 squaring" in line for line in inner), lines
+    assert lines[-1] == "sample 3/3 | square 3/3 | summary 1/1"  # nothing left running

@@ -70,7 +70,7 @@ def compute_square(ctx: TaskContext) -> ToySample:
 
 
 def compute_summary(ctx: TaskContext) -> ToySummary:
-    squares = ctx.upstream["square"]
+    (squares,) = ctx.upstream.values()  # "square" (or "pool" in REPLICA_STAGES)
     means = np.array([np.mean(s.values) ** ctx.params.power for s in squares])
     return ToySummary(means=means)
 
@@ -79,6 +79,19 @@ def compute_fail(ctx: TaskContext) -> ToySample:
     from forcespace.errors import ConvergenceError
 
     raise ConvergenceError(f"toy failure at {ctx.point.label}")
+
+
+def compute_pool(ctx: TaskContext) -> ToySample:
+    """A per-point consumer of a replica stage: the replicas' values, concatenated."""
+    samples = ctx.upstream["sample"]
+    assert isinstance(samples, tuple) and len(samples) == ctx.n_replicas
+    values = np.concatenate([np.asarray(s.values) for s in samples])
+    return ToySample(values=values, phi=samples[0].phi, sigma=samples[0].sigma)
+
+
+def compute_all_means(ctx: TaskContext) -> ToySummary:
+    """A study-wide consumer of a replica stage: one mean per (point, replica)."""
+    return ToySummary(means=np.array([np.mean(s.values) for s in ctx.upstream["sample"]]))
 
 
 TOY_REGISTRY = {
@@ -90,6 +103,13 @@ TOY_STAGES = (
     Stage("sample", "sample", (), "point", compute_sample),
     Stage("square", "sample", ("sample",), "point", compute_square),
     Stage("summary", "summary", ("square",), "study", compute_summary),
+)
+
+REPLICA_STAGES = (
+    Stage("sample", "sample", (), "replica", compute_sample),
+    Stage("pool", "sample", ("sample",), "point", compute_pool),
+    Stage("summary", "summary", ("pool",), "study", compute_summary),
+    Stage("every", "summary", ("sample",), "study", compute_all_means),
 )
 
 # what `forcespace run` expects of a pipeline module (forcespace.study.pipeline)

@@ -68,7 +68,10 @@ class StudyResults:
         return self.study.grid
 
     def task(self, stage: str, point: StatePoint | None = None) -> Task:
-        """The task of ``stage`` at ``point`` (``None`` for a study-wide stage)."""
+        """The task of ``stage`` at ``point`` (``None`` for a study-wide stage).
+
+        For a stage of scope ``"replica"``, the point's first replica.
+        """
         for task in self.tasks:
             if task.stage == stage and task.point == point:
                 return task
@@ -79,8 +82,8 @@ class StudyResults:
         return any(s.name == stage for s in self.stages)
 
     def is_point_stage(self, stage: str) -> bool:
-        """True if ``stage`` runs once per state point."""
-        return any(s.name == stage and s.scope == "point" for s in self.stages)
+        """True if ``stage`` runs once per state point (or per replica of each point)."""
+        return any(s.name == stage and s.scope in ("point", "replica") for s in self.stages)
 
     def missing(self) -> tuple[Task, ...]:
         """Tasks whose result file is absent or not marked complete."""

@@ -9,6 +9,8 @@ File layout (DESIGN.md, "study")::
     phi = [0.76, 0.78]       # packing fractions, each in (0, 0.9)
     sigma = [1, 10, 100]     # imposed shear stresses [sigma0], each > 0
     # ... or an explicit list:  points = [[0.78, 10], [0.80, 100]]
+    replicas = 1             # optional: independent simulations per state point, run in
+                             # parallel, that share its snapshots (see Study.replicas)
 
     [simulate]               # one table per stage, keys = that stage's Params fields
     n_particles = 500
@@ -102,12 +104,16 @@ class Study:
     parameters; use :meth:`params_for` to get a state point's parameters.
     ``missing`` maps a table name whose parameter class could not be imported (and
     which the file does not set) to the import error, so that a partial pipeline
-    can still run the stages that exist.
+    can still run the stages that exist. ``replicas`` is the number of independent
+    trajectories per state point (``[grid] replicas``): stages of scope ``"replica"``
+    (the simulation) run once per replica, in parallel, each with its own seed and
+    its share of the point's snapshots, and the per-point stages downstream pool them.
     """
 
     name: str
     grid: tuple[StatePoint, ...]
     seed: int = 0
+    replicas: int = 1
     params: Mapping[str, Params] = dataclasses.field(default_factory=dict)
     missing: Mapping[str, str] = dataclasses.field(default_factory=dict)
     source: str = ""
@@ -121,6 +127,9 @@ class Study:
                 raise ParameterError(f"grid: state point {point.label} appears twice")
             seen.add(point)
         object.__setattr__(self, "grid", tuple(self.grid))
+        if isinstance(self.replicas, bool) or not isinstance(self.replicas, int):
+            raise ParameterError(f"grid.replicas must be an integer, got {self.replicas!r}")
+        require_range("grid.replicas", self.replicas, 1, None)
         object.__setattr__(self, "params", dict(self.params))
         object.__setattr__(self, "missing", dict(self.missing))
 
@@ -164,9 +173,11 @@ def parse_grid(table: Any) -> tuple[StatePoint, ...]:
     """State points of a ``[grid]`` table (``phi`` x ``sigma`` product, or ``points``)."""
     if not isinstance(table, Mapping):
         raise ParameterError("grid must be a table with phi and sigma, or points")
-    unknown = sorted(set(table) - {"phi", "sigma", "points"})
+    unknown = sorted(set(table) - {"phi", "sigma", "points", "replicas"})
     if unknown:
-        raise ParameterError(f"unknown key grid.{unknown[0]}; allowed keys: phi, points, sigma")
+        raise ParameterError(
+            f"unknown key grid.{unknown[0]}; allowed keys: phi, points, replicas, sigma"
+        )
     if "points" in table:
         if "phi" in table or "sigma" in table:
             raise ParameterError("grid: give either points or phi and sigma, not both")
@@ -209,6 +220,7 @@ def study_from_mapping(
     if "grid" not in data:
         raise ParameterError("missing table [grid] (phi and sigma lists, or points)")
     grid = parse_grid(data["grid"])
+    replicas = data["grid"].get("replicas", 1)
 
     params: dict[str, Params] = {}
     missing: dict[str, str] = {}
@@ -225,8 +237,9 @@ def study_from_mapping(
             continue
         params[table] = _build_params(cls, table, raw, grid)
     return Study(
-        name=study_name, grid=grid, seed=seed, params=params, missing=missing, source=source
-    )
+        name=study_name, grid=grid, seed=seed, replicas=replicas, params=params,
+        missing=missing, source=source,
+    )  # fmt: skip
 
 
 def _build_params(

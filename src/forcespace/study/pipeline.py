@@ -1,8 +1,9 @@
 """The paper's pipeline as a graph of stages for :func:`forcespace.study.runner.run_study`.
 
-Per state point (phi, sigma)::
+Per state point (phi, sigma), the simulation once per replica (``[grid] replicas``,
+independent trajectories run in parallel that share the point's snapshots)::
 
-    simulate -> tile -> correlate -> potential -> refine -> mc
+    simulate[#r] -> tile -> correlate -> potential -> refine -> mc
                   \\                                 \\-> freeenergy
                    \\-> (N_v, sigma_box used by mc and freeenergy)
     simulate -> summarize (steady-state rheology of the simulation)
@@ -212,16 +213,32 @@ def task_seed(ctx: TaskContext) -> int:
     return int(np.random.SeedSequence([ctx.seed, own]).generate_state(1)[0] % (2**31))
 
 
-def compute_simulate(ctx: TaskContext) -> Result:
-    """Stage 1: simulate the state point (seed derived from the study seed and point).
+def replica_snapshots(n_snapshots: int, replica: int | None, n_replicas: int) -> int:
+    """Replica ``replica``'s share of a point's ``n_snapshots`` (the first ones take the rest).
 
-    The run checkpoints into the task's scratch folder every ``checkpoint_interval``
+    >>> [replica_snapshots(200, r, 3) for r in range(3)]
+    [67, 67, 66]
+    """
+    if replica is None or n_replicas == 1:
+        return n_snapshots
+    return n_snapshots // n_replicas + (1 if replica < n_snapshots % n_replicas else 0)
+
+
+def compute_simulate(ctx: TaskContext) -> Result:
+    """Stage 1: simulate one replica of the state point (seed derived from the study seed,
+    point and replica).
+
+    Each replica is equilibrated on its own and records its share of the point's
+    snapshots (:func:`replica_snapshots`). The run checkpoints into the task's scratch folder every ``checkpoint_interval``
     strain, so a killed study resumes a long simulation where it stopped (bit for bit
     the same trajectory as an uninterrupted run).
     """
     from forcespace.suspension.run import simulate
 
-    params = ctx.params.replace(seed=task_seed(ctx))
+    params = ctx.params.replace(
+        seed=task_seed(ctx),
+        n_snapshots=replica_snapshots(ctx.params.n_snapshots, ctx.replica, ctx.n_replicas),
+    )
     checkpoint = None
     if ctx.scratch is not None:
         ctx.scratch.mkdir(parents=True, exist_ok=True)
@@ -244,34 +261,51 @@ def time_weighted_mean(values: np.ndarray, dt: np.ndarray, n_blocks: int) -> tup
     return mean, float(np.std(means, ddof=1) / math.sqrt(len(blocks)))
 
 
-def compute_summarize(ctx: TaskContext) -> Result:
-    """Steady-state averages of the simulation (batch means over the recorded window)."""
-    traj = ctx.upstream["simulate"]
-    params: SummaryParams = ctx.params  # type: ignore[assignment]
+def _steady_mask(traj: Result, params: SummaryParams) -> np.ndarray:
+    """Rows of one trajectory's rheology in the averaging window."""
     rh = traj.rheology
     start = traj.params.equilibration_strain if params.strain_min is None else params.strain_min
     mask = rh.strain >= start
     if mask.sum() < 2 * params.n_blocks:
         mask = rh.strain >= 0.5 * rh.strain[-1]
-    n_blocks = max(2, min(params.n_blocks, int(mask.sum()) // 2))
-    dt = rh.dt[mask]
+    return mask
+
+
+def compute_summarize(ctx: TaskContext) -> Result:
+    """Steady-state averages of the simulation (batch means over the recorded window).
+
+    With several replicas, their steady windows are pooled (one after the other, so
+    the batch-means blocks mostly lie within one replica).
+    """
+    trajs = tuple(ctx.upstream["simulate"])
+    traj = trajs[0]
+    params: SummaryParams = ctx.params  # type: ignore[assignment]
+    masks = [_steady_mask(t, params) for t in trajs]
+
+    def pooled(name: str) -> np.ndarray:
+        return np.concatenate([getattr(t.rheology, name)[m] for t, m in zip(trajs, masks)])
+
+    n_rows = sum(int(m.sum()) for m in masks)
+    n_blocks = max(2, min(params.n_blocks, n_rows // 2))
+    dt = pooled("dt")
 
     def weighted(values: np.ndarray) -> tuple[float, float]:
-        """Time-weighted mean of ``values`` with a batch-means error."""
-        return time_weighted_mean(values[mask], dt, n_blocks)
+        """Time-weighted mean of pooled ``values`` with a batch-means error."""
+        return time_weighted_mean(values, dt, n_blocks)
 
-    sxy, sxy_e = weighted(rh.sigma_xy)
-    rate, rate_e = weighted(rh.shear_rate)
-    press, press_e = weighted(rh.pressure)
-    n1, n1_e = weighted(rh.n1)
+    sxy, sxy_e = weighted(pooled("sigma_xy"))
+    rate, rate_e = weighted(pooled("shear_rate"))
+    press, press_e = weighted(pooled("pressure"))
+    n1, n1_e = weighted(pooled("n1"))
     eta = sxy / rate
     eta_e = abs(eta) * math.hypot(sxy_e / sxy, rate_e / rate)
     mu = sxy / press
     mu_e = abs(mu) * math.hypot(sxy_e / sxy, press_e / press)
+    contacts, frictional = pooled("n_contacts"), pooled("n_frictional")
     with np.errstate(invalid="ignore", divide="ignore"):
-        frac = np.where(rh.n_contacts > 0, rh.n_frictional / np.maximum(rh.n_contacts, 1), 0.0)
+        frac = np.where(contacts > 0, frictional / np.maximum(contacts, 1), 0.0)
     fr, fr_e = weighted(frac)
-    zc, _ = weighted(2.0 * rh.n_contacts / traj.params.n_particles)
+    zc, _ = weighted(2.0 * contacts / traj.params.n_particles)
     point = ctx.point
     return SimulatedRheology(
         phi=float(point.phi) if point else float(traj.params.phi),
@@ -280,18 +314,20 @@ def compute_summarize(ctx: TaskContext) -> Result:
         shear_rate_err=float(rate_e), mu=float(mu), mu_err=float(mu_e),
         pressure=float(press), pressure_err=float(press_e), n1=float(n1), n1_err=float(n1_e),
         frictional_fraction=float(fr), frictional_fraction_err=float(fr_e),
-        contacts_per_particle=float(zc), max_overlap=float(traj.max_overlap),
-        strain_span=float(rh.strain[mask][-1] - rh.strain[mask][0]),
+        contacts_per_particle=float(zc), max_overlap=float(max(t.max_overlap for t in trajs)),
+        strain_span=float(sum(
+            t.rheology.strain[m][-1] - t.rheology.strain[m][0] for t, m in zip(trajs, masks)
+        )),
         provenance=Provenance.make("summarize", params, (ctx.key,)),
     )  # fmt: skip
 
 
 def compute_tile(ctx: TaskContext) -> Result:
-    """Stage 2: one force tiling per snapshot, one force scale for the point."""
+    """Stage 2: one force tiling per snapshot (all replicas, in order), one force scale."""
     from forcespace.tiling.build import build_tilings
 
-    traj = ctx.upstream["simulate"]
-    tilings = build_tilings(traj.snapshots, ctx.params, progress=ctx.progress)
+    snapshots = tuple(s for traj in ctx.upstream["simulate"] for s in traj.snapshots)
+    tilings = build_tilings(snapshots, ctx.params, progress=ctx.progress)
     return TilingSeries(tilings=tilings, provenance=Provenance.make("tile", ctx.params))
 
 
@@ -455,7 +491,7 @@ def compute_rheology(ctx: TaskContext) -> Result:
 # ---------------------------------------------------------------------------- graph
 
 PIPELINE: tuple[Stage, ...] = (
-    Stage("simulate", "simulate", (), "point", compute_simulate),
+    Stage("simulate", "simulate", (), "replica", compute_simulate),
     Stage("summarize", "summarize", ("simulate",), "point", compute_summarize),
     Stage("tile", "tile", ("simulate",), "point", compute_tile),
     Stage("correlate", "correlate", ("tile",), "point", compute_correlate),

@@ -24,8 +24,12 @@ a point reseeds no other.
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import shutil
+import threading
+import time
+import uuid
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -40,7 +44,7 @@ from forcespace.results import Provenance, Result
 from forcespace.study.config import StatePoint, Study
 from forcespace.study.keys import content_key, derive_seed, task_key
 
-Scope = Literal["point", "study"]
+Scope = Literal["point", "replica", "study"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -53,6 +57,8 @@ class TaskContext:
     ``scratch`` is a folder private to the task (``<root>/scratch/<stage>/<key>``) for
     checkpoints of long computations: it survives a crash, so a resumed task can pick
     up where it stopped, and it is removed once the task's result is saved.
+    ``replica`` is this task's replica index in ``[0, n_replicas)`` for a stage of
+    scope ``"replica"`` (``None`` otherwise).
     """
 
     stage: str
@@ -63,6 +69,8 @@ class TaskContext:
     key: str
     progress: ProgressCallback | None = None
     scratch: Path | None = None
+    replica: int | None = None
+    n_replicas: int = 1
 
     def rng(self) -> np.random.Generator:
         """A fresh ``numpy.random.Generator`` seeded with :attr:`seed`."""
@@ -75,8 +83,12 @@ class Stage:
 
     ``name`` is also the ``results/`` subfolder; ``params_key`` the study table
     holding its parameters; ``upstream`` the stages whose results it consumes;
-    ``scope`` is ``"point"`` (once per state point) or ``"study"`` (once over the
-    grid); ``compute`` a pure function ``TaskContext -> Result``, importable at
+    ``scope`` is ``"point"`` (once per state point), ``"replica"`` (once per replica
+    of each state point, :attr:`~forcespace.study.config.Study.replicas`) or
+    ``"study"`` (once over the grid). A consumer gets one result from a stage of its
+    own or a coarser scope, and the tuple of results of a finer one (replicas in
+    order; for a study-wide consumer, points in grid order, each point's replicas
+    together); ``compute`` a pure function ``TaskContext -> Result``, importable at
     module level (Dask pickles it by reference). ``version`` enters the task key:
     bump it (e.g. with the result's ``SCHEMA_VERSION``) to invalidate cached results.
     """
@@ -91,9 +103,9 @@ class Stage:
     def __post_init__(self) -> None:
         if not self.name or "/" in self.name or self.name.startswith("."):
             raise ParameterError(f"stage name {self.name!r} must be a plain folder name")
-        if self.scope not in ("point", "study"):
+        if self.scope not in ("point", "replica", "study"):
             raise ParameterError(
-                f"stage {self.name}: scope={self.scope!r} must be 'point' or 'study'"
+                f"stage {self.name}: scope={self.scope!r} must be 'point', 'replica' or 'study'"
             )
         if not callable(self.compute):
             raise ParameterError(f"stage {self.name}: compute must be callable")
@@ -105,8 +117,8 @@ class Task:
     """One planned task: what to compute, where its result goes, what it reads.
 
     ``upstream`` holds, per upstream stage, ``(name, paths, many)``: the result
-    files to load and whether they are passed as a tuple (study-wide consumer of
-    a per-point stage).
+    files to load and whether they are passed as a tuple (a consumer of a stage of
+    finer scope). ``replica`` is set for a stage of scope ``"replica"``.
     """
 
     stage: str
@@ -117,11 +129,17 @@ class Task:
     params: Params
     upstream: tuple[tuple[str, tuple[Path, ...], bool], ...]
     upstream_keys: tuple[str, ...]
+    replica: int | None = None
+    n_replicas: int = 1
 
     @property
     def label(self) -> str:
-        """``stage`` or ``stage[phi.._sigma..]``, for messages."""
-        return self.stage if self.point is None else f"{self.stage}[{self.point.label}]"
+        """``stage``, ``stage[phi.._sigma..]`` or ``stage[phi.._sigma..#r]``, for messages."""
+        if self.point is None:
+            return self.stage
+        if self.replica is None or self.n_replicas == 1:
+            return f"{self.stage}[{self.point.label}]"
+        return f"{self.stage}[{self.point.label}#{self.replica}]"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -133,6 +151,7 @@ class TaskRecord:
     key: str
     path: Path
     status: Literal["computed", "skipped"]
+    replica: int | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -154,17 +173,26 @@ class StudyRun:
         """Tasks whose complete result already existed."""
         return tuple(r for r in self.records if r.status == "skipped")
 
-    def record(self, stage: str, point: StatePoint | None = None) -> TaskRecord:
-        """The record of ``stage`` at ``point`` (``None`` for a study-wide stage)."""
+    def record(
+        self, stage: str, point: StatePoint | None = None, replica: int | None = None
+    ) -> TaskRecord:
+        """The record of ``stage`` at ``point`` (``None`` for a study-wide stage).
+
+        For a stage of scope ``"replica"``: replica ``replica`` (default: the first).
+        """
         for rec in self.records:
             if rec.stage == stage and rec.point == point:
-                return rec
+                if replica is None or rec.replica == replica:
+                    return rec
         where = "" if point is None else f" at {point.label}"
+        where += "" if replica is None else f" replica {replica}"
         raise ParameterError(f"no task {stage}{where} in study {self.study!r}")
 
-    def load(self, stage: str, point: StatePoint | None = None) -> Any:
-        """Load the result of ``stage`` at ``point`` from its file."""
-        return load_result(self.record(stage, point).path)
+    def load(
+        self, stage: str, point: StatePoint | None = None, replica: int | None = None
+    ) -> Any:
+        """Load the result of ``stage`` at ``point`` (and ``replica``) from its file."""
+        return load_result(self.record(stage, point, replica).path)
 
 
 def result_path(root: str | Path, stage: str, key: str) -> Path:
@@ -186,38 +214,64 @@ def _check_graph(stages: Sequence[Stage]) -> dict[str, Stage]:
     return by_name
 
 
+_Slot = tuple[StatePoint | None, int | None]  # (point, replica) of one task
+
+
+def _slots(stage: Stage, study: Study) -> list[_Slot]:
+    """The (point, replica) of every task of ``stage``, in plan order."""
+    if stage.scope == "study":
+        return [(None, None)]
+    if stage.scope == "point":
+        return [(p, None) for p in study.grid]
+    return [(p, r) for p in study.grid for r in range(study.replicas)]
+
+
+def _upstream_slots(up: Stage, slot: _Slot, study: Study) -> tuple[list[_Slot], bool]:
+    """The slots of ``up`` that the task at ``slot`` consumes, and whether as a tuple."""
+    point, replica = slot
+    if up.scope == "study":
+        return [(None, None)], False
+    if point is None:  # a study-wide consumer of a finer stage: all of it, as a tuple
+        return _slots(up, study), True
+    if up.scope == "point":
+        return [(point, None)], False
+    if replica is not None:  # replica consumer of a replica stage: the same replica
+        return [(point, replica)], False
+    return [(point, r) for r in range(study.replicas)], True
+
+
 def plan_study(study: Study, stages: Sequence[Stage], root: str | Path) -> tuple[Task, ...]:
-    """All tasks of ``study`` in dependency order (stages in order, points in grid order)."""
+    """All tasks of ``study`` in dependency order (stages in order, points in grid order).
+
+    With one replica a replica-scope task has the same key and seed as a per-point
+    one; with several, the replica index enters both.
+    """
     by_name = _check_graph(stages)
     root = Path(root).resolve()
     grid_key = content_key([p.to_dict() for p in study.grid])
-    keys: dict[tuple[str, StatePoint | None], str] = {}
+    keys: dict[tuple[str, StatePoint | None, int | None], str] = {}
     tasks: list[Task] = []
     for stage in stages:
-        points: Sequence[StatePoint | None] = study.grid if stage.scope == "point" else (None,)
-        for point in points:
+        for point, replica in _slots(stage, study):
             upstream_keys: dict[str, str | tuple[str, ...]] = {}
             upstream_files: list[tuple[str, tuple[Path, ...], bool]] = []
             for up in stage.upstream:
-                up_stage = by_name[up]
-                if up_stage.scope == "study":
-                    ks: tuple[str, ...] = (keys[(up, None)],)
-                    many = False
-                elif point is not None:
-                    ks = (keys[(up, point)],)
-                    many = False
-                else:
-                    ks = tuple(keys[(up, p)] for p in study.grid)
-                    many = True
+                slots, many = _upstream_slots(by_name[up], (point, replica), study)
+                ks = tuple(keys[(up, p, r)] for p, r in slots)
                 upstream_keys[up] = ks if many else ks[0]
                 upstream_files.append((up, tuple(result_path(root, up, k) for k in ks), many))
             params = study.params_for(stage.params_key, point)
             point_key = grid_key if point is None else content_key(point.to_dict())
-            seed = derive_seed(study.seed, point_key, salt=stage.name)
+            split = replica is not None and study.replicas > 1
+            salt = f"{stage.name}#{replica}" if split else stage.name
+            seed = derive_seed(study.seed, point_key, salt=salt)
+            where: Any = point
+            if split and point is not None:
+                where = {**point.to_dict(), "replica": replica, "replicas": study.replicas}
             key = task_key(
-                stage.name, params, point, upstream_keys, seed=seed, version=stage.version
+                stage.name, params, where, upstream_keys, seed=seed, version=stage.version
             )
-            keys[(stage.name, point)] = key
+            keys[(stage.name, point, replica)] = key
             flat = tuple(k for _, paths, _ in upstream_files for k in (p.stem for p in paths))
             tasks.append(
                 Task(
@@ -229,6 +283,8 @@ def plan_study(study: Study, stages: Sequence[Stage], root: str | Path) -> tuple
                     params=params,
                     upstream=tuple(upstream_files),
                     upstream_keys=flat,
+                    replica=replica,
+                    n_replicas=study.replicas,
                 )
             )
     return tuple(tasks)
@@ -259,6 +315,8 @@ def execute_task(
         key=task.key,
         progress=progress,
         scratch=scratch_path(task),
+        replica=task.replica,
+        n_replicas=task.n_replicas,
     )
     result = compute(context)
     if not dataclasses.is_dataclass(result) or isinstance(result, type):
@@ -278,7 +336,12 @@ def scratch_path(task: Task) -> Path:
 
 
 class _Tally:
-    """Overall progress: tasks done per stage, reported as one callback stream."""
+    """Overall progress: tasks done per stage, plus the running tasks' own progress.
+
+    One callback stream: ``info`` holds the per-stage counts and the latest progress
+    line of a running task (with how many others run beside it). Thread-safe: under
+    Dask the tasks' lines arrive on the client's event-loop thread.
+    """
 
     def __init__(self, tasks: Sequence[Task], progress: ProgressCallback | None) -> None:
         self.progress = progress
@@ -287,25 +350,64 @@ class _Tally:
         for task in tasks:
             self.per_stage.setdefault(task.stage, [0, 0])[1] += 1
         self.done = 0
+        self.running: dict[str, str] = {}  # label -> its latest progress line
+        self.finished: set[str] = set()  # a late event of a finished task is dropped
+        self.lock = threading.Lock()
 
-    def info(self, extra: str = "") -> str:
+    def info(self, latest: str = "") -> str:
         text = " | ".join(f"{s} {d}/{t}" for s, (d, t) in self.per_stage.items())
-        return f"{text} | {extra}" if extra else text
+        if latest:
+            others = len(self.running) - 1
+            text += f" | {self.running[latest]}" + (f" (+{others} running)" if others > 0 else "")
+        return text
 
     def finish(self, task: Task) -> None:
-        self.done += 1
-        self.per_stage[task.stage][0] += 1
-        report(self.progress, self.done, self.total, self.info())
+        with self.lock:
+            self.done += 1
+            self.per_stage[task.stage][0] += 1
+            self.running.pop(task.label, None)
+            self.finished.add(task.label)
+            report(self.progress, self.done, self.total, self.info())
+
+    def update(self, label: str, done: int, total: int, info: str = "") -> None:
+        """A running task's own progress (``done`` of ``total`` of its units)."""
+        with self.lock:
+            if label in self.finished:
+                return
+            self.running[label] = f"{label} {done}/{total}" + (f" {info}" if info else "")
+            report(self.progress, self.done, self.total, self.info(label))
 
     def inner(self, task: Task) -> ProgressCallback | None:
         if self.progress is None:
             return None
+        return lambda done, total, info="": self.update(task.label, done, total, info)
 
-        def callback(done: int, total: int, info: str = "") -> None:
-            extra = f"{task.label} {done}/{total}" + (f" {info}" if info else "")
-            report(self.progress, self.done, self.total, self.info(extra))
 
-        return callback
+class _WorkerProgress:
+    """A task's progress callback on a Dask worker: throttled events on a topic.
+
+    Picklable (it travels with the task); each call at least ``interval`` seconds
+    after the last one, and the last of the task's units, is sent with
+    ``distributed``'s ``log_event``; the client forwards them to the overall view.
+    """
+
+    def __init__(self, topic: str, label: str, interval: float = 1.0) -> None:
+        self.topic = topic
+        self.label = label
+        self.interval = interval
+        self.last = -math.inf
+
+    def __call__(self, done: int, total: int, info: str = "") -> None:
+        now = time.monotonic()
+        if now - self.last < self.interval and done < total:
+            return
+        self.last = now
+        try:
+            from distributed import get_worker
+
+            get_worker().log_event(self.topic, (self.label, int(done), int(total), str(info)))
+        except (ImportError, ValueError):  # not on a worker (e.g. a test calling directly)
+            pass
 
 
 def _default_workers() -> int:
@@ -332,8 +434,8 @@ def run_study(
     usable cores) or the address of a running ``dask.distributed`` scheduler;
     ``None`` picks ``"serial"`` for at most one task to compute and ``"local"``
     otherwise. ``progress(done, total, info)`` reports tasks done over all stages
-    and points (``info`` gives the per-stage counts and, in serial mode, the
-    running task's own progress). ``point_index`` restricts the run to the
+    and points (``info`` gives the per-stage counts and the latest progress line of
+    a running task, forwarded from Dask workers as throttled events). ``point_index`` restricts the run to the
     per-point tasks of ``study.grid[point_index]`` (one array job per state point
     on a cluster; the study-wide stages then run in a final plain run). Raises
     whatever a task raises (after cancelling the rest); results already written
@@ -381,6 +483,7 @@ def run_study(
             key=t.key,
             path=t.path,
             status="skipped" if t.key in done else "computed",
+            replica=t.replica,
         )
         for t in tasks
     )
@@ -417,16 +520,21 @@ def _run_dask(
             raise ParameterError(
                 f"scheduler={scheduler!r}: cannot connect to a Dask scheduler ({exc})"
             ) from exc
+    topic = f"forcespace-progress-{uuid.uuid4().hex}"
     try:
+        if tally.progress is not None:
+            client.subscribe_topic(topic, lambda event: tally.update(*event[1]))
         futures: dict[str, Any] = {}
         owner: dict[str, Task] = {}
         for task in pending:
             deps = [futures[k] for k in task.upstream_keys if k in futures]
+            inner = None if tally.progress is None else _WorkerProgress(topic, task.label)
             future = client.submit(
                 execute_task,
                 task,
                 by_name[task.stage].compute,
                 *deps,
+                progress=inner,
                 key=f"{task.stage}-{task.key}",
                 pure=False,
             )
@@ -440,6 +548,8 @@ def _run_dask(
             client.cancel(list(futures.values()))
             raise
     finally:
+        if tally.progress is not None:
+            client.unsubscribe_topic(topic)
         client.close()
         if cluster is not None:
             cluster.close()

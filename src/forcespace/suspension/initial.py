@@ -72,15 +72,40 @@ def random_configuration(
     margin: float = 0.01,
     tolerance: float = 1e-6,
     max_sweeps: int = 20000,
+    attempts: int = 5,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Positions (N, 2) in the centred square cell, radii (N,) and side L.
 
     Overlaps (with radii inflated by 1 + margin) are relaxed until the largest is
-    below ``tolerance``, so the returned disks do not touch.
-    Raises ConvergenceError if that fails (phi too close to jamming).
+    below ``tolerance``, so the returned disks do not touch. A draw whose descent
+    stalls in a jammed local minimum (small N close to jamming: about one start in
+    eight at N = 40, phi = 0.8) is replaced by a fresh draw from the same generator,
+    up to ``attempts`` draws, so the result stays a function of the seed.
+    Raises ConvergenceError if every draw fails (phi too close to jamming).
     """
     radii, side = bidisperse_radii(n_particles, phi)
     cell = PeriodicCell(np.array([[side, 0.0], [0.0, side]]))
+    for _ in range(attempts):
+        x = _relaxed(cell, radii, rng, margin, tolerance, max_sweeps)
+        if x is not None:
+            return cell.wrap(x, centred=True), radii, side
+    raise ConvergenceError(
+        f"could not remove overlaps at phi={phi} with N={n_particles} "
+        f"({attempts} draws of {max_sweeps} sweeps)"
+    )
+
+
+def _relaxed(
+    cell: PeriodicCell,
+    radii: np.ndarray,
+    rng: np.random.Generator,
+    margin: float,
+    tolerance: float,
+    max_sweeps: int,
+) -> np.ndarray | None:
+    """One uniform draw relaxed by gradient descent; None if it did not converge."""
+    n_particles = radii.shape[0]
+    side = cell.matrix[0, 0]
     x = (rng.random((n_particles, 2)) - 0.5) * side
     r_cut = 2.0 * LARGE_RADIUS * (1.0 + margin) + 1.0
     step = 0.5
@@ -91,13 +116,9 @@ def random_configuration(
             pi, pj, sh = (np.ascontiguousarray(a) for a in (nl.i, nl.j, nl.shift))
         grad, worst = _overlap_gradient(x, radii, pi, pj, sh, cell.matrix, margin)
         if worst < tolerance:
-            break
+            return x
         g = np.hypot(grad[:, 0], grad[:, 1])
         limit = 0.05  # never move more than 1/10 of the skin between list rebuilds
         scale = np.minimum(1.0, limit / np.maximum(step * g, 1e-300))
         x = x - step * grad * scale[:, None]
-    else:
-        raise ConvergenceError(
-            f"could not remove overlaps at phi={phi} with N={n_particles} in {max_sweeps} sweeps"
-        )
-    return cell.wrap(x, centred=True), radii, side
+    return None
