@@ -302,3 +302,55 @@ def pair_sums(geometry, store, t, kargs, dmap):  # pragma: no cover
                     gx, gy = pair_energy_gradient(dx, dy, *kargs)
                     w += gx * (d00 * dx + d01 * dy) + gy * (d10 * dx + d11 * dy)
     return e, w
+
+
+def half_offsets(offsets: np.ndarray) -> np.ndarray:
+    """The offsets (da, db) > (0, 0) in lexicographic order: one of each pair (o, -o).
+
+    The offset set is symmetric (o and -o come equally close to the home cell), and
+    the ordered pair (i, j, image n) found at offset o is the pair (j, i, -n) found
+    from j's home cell at offset -o; so these offsets, plus the partners of higher id
+    in the home cell itself, visit every unordered pair-image exactly once.
+    """
+    offsets = np.asarray(offsets, dtype=np.int64).reshape(-1, 2)
+    upper = (offsets[:, 0] > 0) | ((offsets[:, 0] == 0) & (offsets[:, 1] > 0))
+    return np.ascontiguousarray(offsets[upper])
+
+
+@njit(cache=True, fastmath=_FAST)
+def pair_energy_sum(geometry, store, t, kargs):  # pragma: no cover
+    """Sum of V over unordered pairs (i < j, every image) plus the self-image energy
+    (1/2) sum_i sum_{n != 0} V(R n): the total energy at c = 1, half-shell.
+
+    ``geometry`` carries :func:`half_offsets` in place of the full offsets; each pair is
+    evaluated once, half the work of :func:`pair_sums` (which it equals, halved, up to
+    the order of the floating-point sum).
+    """
+    reduced, n_a, n_b, offsets = geometry
+    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
+    e = 0.0
+    for i in range(t.shape[0]):
+        t0 = t[i, 0]
+        t1 = t[i, 1]
+        ca = min(int(t0 * n_a), n_a - 1)
+        cb = min(int(t1 * n_b), n_b - 1)
+        home = ca * n_b + cb
+        for k in range(cell_count[home]):
+            if cell_id[home, k] > i:
+                u0 = cell_t[home, k, 0] - t0
+                u1 = cell_t[home, k, 1] - t1
+                e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
+        for o in range(offsets.shape[0]):
+            a = ca + offsets[o, 0]
+            sa = a // n_a
+            a -= sa * n_a
+            b = cb + offsets[o, 1]
+            sb = b // n_b
+            b -= sb * n_b
+            c = a * n_b + b
+            for k in range(cell_count[c]):
+                u0 = cell_t[c, k, 0] + sa - t0
+                u1 = cell_t[c, k, 1] + sb - t1
+                e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
+    return e

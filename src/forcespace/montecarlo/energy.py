@@ -26,7 +26,14 @@ import numpy as np
 
 from forcespace.errors import ParameterError
 from forcespace.montecarlo.box import box_derivative_map, tiling_box
-from forcespace.montecarlo.cells import CellGrid, build_grid, fill_cells, pair_sums
+from forcespace.montecarlo.cells import (
+    CellGrid,
+    build_grid,
+    fill_cells,
+    half_offsets,
+    pair_energy_sum,
+    pair_sums,
+)
 from forcespace.params import require_choice
 from forcespace.potential.model import EffectivePotential
 
@@ -75,8 +82,7 @@ def total_energy(
     True
     """
     s = _check_s(s)
-    grid = build_grid(s, tiling_box(mu, sigma), potential.cutoff)
-    return pair_factor(pair_counting) * grid_sums(grid, potential)[0]
+    return float(total_energies(s[None], mu, sigma, potential, pair_counting)[0])
 
 
 def total_energies(
@@ -91,7 +97,8 @@ def total_energies(
     Equal to ``[total_energy(s, mu, sigma, potential, pair_counting) for s in s_batch]``
     (bit for bit), but the cell-list geometry is built once for the box and only
     refilled per configuration, so the cost is that of the pair sums alone (the seed's
-    uniform-sampling estimator, METHODS.md 6.1, evaluates ~10^6 such configurations).
+    uniform-sampling estimator, METHODS.md 6.1, evaluates ~10^6 such configurations),
+    and each pair is evaluated once (:func:`~forcespace.montecarlo.cells.pair_energy_sum`).
     """
     s_batch = np.asarray(s_batch, dtype=np.float64)
     if s_batch.ndim != 3 or s_batch.shape[2] != 2:
@@ -101,9 +108,9 @@ def total_energies(
         return out
     factor = pair_factor(pair_counting)
     kargs = potential.kernel_args()
-    dmap = np.zeros((2, 2))
     grid = build_grid(s_batch[0], tiling_box(mu, sigma), potential.cutoff)
     to_reduced = np.rint(np.linalg.inv(grid.unimodular)).astype(np.float64).T
+    half = half_offsets(grid.offsets)
     for k, s in enumerate(s_batch):
         if k:
             t = s @ to_reduced
@@ -112,8 +119,8 @@ def total_energies(
             grid.t = t
             if not fill_cells(t, grid.n_a, grid.n_b, *grid.store()):
                 grid = build_grid(s, grid.matrix, grid.cutoff, capacity=2 * grid.cell_id.shape[1])
-        energy, _ = pair_sums(grid.geometry(), grid.store(), grid.t, kargs, dmap)
-        out[k] = factor * 0.5 * energy
+        geometry = (grid.reduced, grid.n_a, grid.n_b, half)
+        out[k] = factor * pair_energy_sum(geometry, grid.store(), grid.t, kargs)
     return out
 
 
