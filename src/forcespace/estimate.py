@@ -7,11 +7,15 @@ cache folder, keyed by the machine and forcespace's version), for one core:
   sigma = 10, over 0.2 strain from a random start); a step costs ~ N^1.2
   (sparse Cholesky of the 3N x 3N resistance matrix: DEPENDENCIES.md measures
   N^1.14 for CHOLMOD, plus linear pair terms);
-  steps per unit strain are LF_DEM's measured counts at disp_max = 1e-3
-  (METHODS.md 10: about 9,000 at (0.76, 1), 33,900 at (0.78, 10), 48,000 at
-  (0.78, 100)), interpolated as ln n = c0 + c1 (phi - 0.78) + c2 log10 sigma
-  (which extrapolates to about 1.3e5 at (0.80, 100)) and scaled by 1e-3/disp_max;
-  the strain is ``equilibration_strain + n_snapshots * snapshot_strain_interval``;
+  steps per unit strain come from a :class:`StepModel`, ln n = c . (1, dphi,
+  log10 sigma, dphi log10 sigma) with dphi = phi - 0.78, scaled by 1e-3/disp_max:
+  by default forcespace's own steady-state counts
+  (:func:`measured_step_model`, fitted to ``forcespace/data/steps_per_strain.json``,
+  written by ``benchmarks/steps_per_strain.py``), or LF_DEM's
+  (:func:`lfdem_step_model`; METHODS.md 10: about 9,000 at (0.76, 1), 33,900 at
+  (0.78, 10), 48,000 at (0.78, 100));
+  the strain of a point is ``replicas * equilibration_strain + n_snapshots *
+  snapshot_strain_interval`` (each replica equilibrates on its own);
 * ``tile``: seconds per tiling of an ``n_ref``-particle snapshot, ~ N^1.1;
 * ``correlate``: seconds per frame of ``n_v_ref`` vertices, ~ N_v^2 (the tiling box
   is fixed by sigma_box, so the pairs within the window grow as N_v^2);
@@ -24,8 +28,11 @@ cache folder, keyed by the machine and forcespace's version), for one core:
 
 The physical N_v (set by the pipeline from the tilings) is taken as
 :data:`N_V_PER_PARTICLE` N (LF_DEM frames give 1.33-1.48; the paper about 1.5).
-Every task is single-threaded, so core-hours are the summed task times. The
-reference is LF_DEM's cost for the paper study's simulations on this machine kind,
+Every task is single-threaded, so core-hours are the summed task times; the wall
+time on a node of ``cores`` cores is at least the larger of (core-hours / cores)
+and the longest chain of tasks of one state point (its slowest replica, then its
+tiling, correlation, potential and the slower of Monte Carlo and free energy),
+:meth:`CostEstimate.wall_hours`. The reference is LF_DEM's cost for the paper study's simulations on this machine kind,
 about 310 core-hours (:data:`LFDEM_PAPER_CORE_HOURS`).
 
 >>> rates = StageRates(simulate_step_s=2e-3, n_ref=200, tile_frame_s=0.01,
@@ -33,6 +40,8 @@ about 310 core-hours (:data:`LFDEM_PAPER_CORE_HOURS`).
 ...                    mc_sweep_s=2e-3, energy_eval_s=5e-4)
 >>> round(lfdem_steps_per_strain(0.78, 10.0, 1e-3))
 33900
+>>> round(lfdem_step_model().steps_per_strain(0.78, 10.0, 2e-3, 2000))
+16950
 >>> from forcespace.studies import study_path
 >>> from forcespace.study.config import load_study
 >>> from forcespace.study.pipeline import REGISTRY
@@ -66,7 +75,11 @@ __all__ = [
     "CostEstimate",
     "StageCost",
     "StageRates",
+    "StepModel",
     "estimate_study",
+    "fit_step_model",
+    "lfdem_step_model",
+    "measured_step_model",
     "load_rates",
     "measure_rates",
     "rates_path",
@@ -95,6 +108,115 @@ def lfdem_steps_per_strain(phi: float, sigma: float, disp_max: float) -> float:
     if sigma <= 0 or disp_max <= 0:
         raise ParameterError(f"sigma={sigma} and disp_max={disp_max} must be positive")
     return math.exp(_C0 + _C1 * (phi - 0.78) + _C2 * math.log10(sigma)) * (1e-3 / disp_max)
+
+
+@dataclasses.dataclass(frozen=True)
+class StepModel:
+    """Steps per unit strain: ln n = c . (1, dphi, log10 sigma, dphi log10 sigma), dphi = phi - 0.78.
+
+    At ``disp_max`` = 1e-3, scaled by 1e-3/disp_max (the step is disp_max over the
+    fastest particle's speed) and by (N / ``n_particles``)^``n_exponent``.
+    ``phi_range`` and ``sigma_range`` are the measured span (outside it the model
+    extrapolates; :meth:`covers`).
+    """
+
+    name: str
+    coef: tuple[float, float, float, float]
+    n_particles: int
+    n_exponent: float = 0.0
+    phi_range: tuple[float, float] = (0.0, 1.0)
+    sigma_range: tuple[float, float] = (0.0, math.inf)
+    jammed: tuple[tuple[float, float], ...] = ()  # (phi, sigma) seen to jam at n_particles
+
+    def steps_per_strain(
+        self, phi: float, sigma: float, disp_max: float, n_particles: int | None = None
+    ) -> float:
+        """Expected steps per unit strain at (phi, sigma) for ``disp_max`` and N."""
+        if sigma <= 0 or disp_max <= 0:
+            raise ParameterError(f"sigma={sigma} and disp_max={disp_max} must be positive")
+        x = _step_features(phi, sigma)
+        n = math.exp(float(np.dot(self.coef, x))) * (1e-3 / disp_max)
+        if n_particles is not None:
+            n *= (n_particles / self.n_particles) ** self.n_exponent
+        return n
+
+    def covers(self, phi: float, sigma: float) -> bool:
+        """True if (phi, sigma) lies within the measured span."""
+        eps = 1e-9
+        return (
+            self.phi_range[0] - eps <= phi <= self.phi_range[1] + eps
+            and self.sigma_range[0] * (1 - eps) <= sigma <= self.sigma_range[1] * (1 + eps)
+        )
+
+
+def _step_features(phi: float, sigma: float) -> np.ndarray:
+    d, ls = phi - 0.78, math.log10(sigma)
+    return np.array([1.0, d, ls, d * ls])
+
+
+def lfdem_step_model() -> StepModel:
+    """LF_DEM's counts (METHODS.md 10): 9,000 at (0.76, 1), 33,900 at (0.78, 10), 48,000 at
+    (0.78, 100); 33,500 at N = 2000 against 33,900 at N = 500, so no N dependence."""
+    return StepModel(
+        "LF_DEM's counts", (_C0, _C1, _C2, 0.0), 500, 0.0, (0.76, 0.78), (1.0, 100.0)
+    )
+
+
+def fit_step_model(table: dict[str, Any], name: str = "measured") -> StepModel:
+    """Fit a :class:`StepModel` to a ``benchmarks/steps_per_strain.py`` table.
+
+    Steady points only, counts scaled to disp_max = 1e-3. With points at two or more
+    N at the same (phi, sigma), the N exponent is fitted too (else 0). The interaction
+    term is fitted only with at least 5 state points (else 0).
+    """
+    try:
+        points = [p for p in table["points"] if p.get("status") == "steady"]
+        jammed = tuple(
+            (float(p["phi"]), float(p["sigma"]))
+            for p in table["points"]
+            if p.get("status") == "jammed"
+        )
+        rows = [
+            (float(p["phi"]), float(p["sigma"]), int(p["n_particles"]),
+             math.log(float(p["steps_per_strain"]) * float(p["disp_max"]) / 1e-3))
+            for p in points
+        ]  # fmt: skip
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DataFormatError(f"{name}: malformed steps-per-strain table ({exc})") from exc
+    if len(rows) < 3:
+        raise DataFormatError(f"{name}: {len(rows)} steady points; a step model needs 3")
+    sizes = sorted({r[2] for r in rows})
+    n_ref = max(sizes, key=lambda n: sum(r[2] == n for r in rows))
+    design = np.array([[*_step_features(r[0], r[1]), math.log(r[2] / n_ref)] for r in rows])
+    target = np.array([r[3] for r in rows])
+    use = [0, 1, 2] + ([3] if len({(r[0], r[1]) for r in rows}) >= 5 else [])
+    if len(sizes) > 1:
+        use.append(4)
+    sol, *_ = np.linalg.lstsq(design[:, use], target, rcond=None)
+    full = np.zeros(5)
+    full[use] = sol
+    phis = [r[0] for r in rows]
+    sigmas = [r[1] for r in rows]
+    return StepModel(
+        name, (float(full[0]), float(full[1]), float(full[2]), float(full[3])), n_ref,
+        float(full[4]), (min(phis), max(phis)), (min(sigmas), max(sigmas)), jammed,
+    )  # fmt: skip
+
+
+def measured_step_model(path: str | Path | None = None) -> StepModel:
+    """forcespace's own steady-state step counts (the shipped table, or ``path``)."""
+    if path is None:
+        from importlib.resources import files
+
+        text = (files("forcespace") / "data" / "steps_per_strain.json").read_text("utf-8")
+        source = "forcespace/data/steps_per_strain.json"
+    else:
+        text, source = Path(path).read_text(encoding="utf-8"), str(path)
+    try:
+        table = json.loads(text)
+    except ValueError as exc:
+        raise DataFormatError(f"{source}: not JSON ({exc})") from exc
+    return fit_step_model(table, name=f"forcespace's counts ({source})")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,17 +267,30 @@ class StageCost:
 
 @dataclasses.dataclass(frozen=True)
 class CostEstimate:
-    """Expected cost of a study per stage, and its total against LF_DEM's reference."""
+    """Expected cost of a study per stage, and its total against LF_DEM's reference.
+
+    ``longest_chain_s`` is the longest chain of tasks of one state point (its slowest
+    replica, tiling, correlation, potential, the slower of Monte Carlo and free
+    energy) [s]; ``step_model`` names the steps-per-strain model used; ``notes`` are
+    warnings (grid points outside the measured span, points seen to jam).
+    """
 
     study: str
     stages: tuple[StageCost, ...]
     rates: StageRates
     reference_core_hours: float = LFDEM_PAPER_CORE_HOURS
+    longest_chain_s: float = 0.0
+    step_model: str = ""
+    notes: tuple[str, ...] = ()
 
     @property
     def total_core_hours(self) -> float:
         """All stages [core-hours]."""
         return sum(s.core_hours for s in self.stages)
+
+    def wall_hours(self, cores: int) -> float:
+        """A lower bound of the wall time on ``cores`` cores [h] (module docstring)."""
+        return max(self.total_core_hours / cores, self.longest_chain_s / 3600.0)
 
     def stage(self, name: str) -> StageCost:
         """The cost of stage ``name``."""
@@ -177,8 +312,13 @@ class CostEstimate:
         )
         out.append(
             f"{'total':<11s} {'':>5s} {total:>11.3g}  "
-            f"(= {total / 64:.3g} h on one 64-core node, {total / 2:.3g} h on 2 cores)"
+            f"(wall >= {self.wall_hours(64):.3g} h on one 64-core node, "
+            f"{self.wall_hours(2):.3g} h on 2 cores; longest chain of one point "
+            f"{self.longest_chain_s / 3600:.3g} h)"
         )
+        if self.step_model:
+            out.append(f"steps per strain: {self.step_model}")
+        out.extend(f"note: {n}" for n in self.notes)
         out.append(
             f"LF_DEM reference for the paper study's simulations: "
             f"{self.reference_core_hours:g} core-hours; this study's simulations: {sim:.3g} "
@@ -192,48 +332,73 @@ def _point_params(study: Any, table: str) -> list[Any]:
     return [study.params_for(table, p) for p in study.grid]
 
 
-def estimate_study(study: Any, rates: StageRates | None = None) -> CostEstimate:
+def estimate_study(
+    study: Any, rates: StageRates | None = None, step_model: StepModel | None = None
+) -> CostEstimate:
     """Expected core-hours of every stage of ``study`` (a loaded :class:`~forcespace.study.Study`).
 
-    ``rates`` default: :func:`load_rates` (measured on first use, then cached).
+    ``rates`` default: :func:`load_rates` (measured on first use, then cached);
+    ``step_model`` default: :func:`measured_step_model`.
     """
+    from forcespace.study.pipeline import replica_snapshots
+
     rates = load_rates() if rates is None else rates
+    model = measured_step_model() if step_model is None else step_model
     grid = study.grid
     n_points = len(grid)
+    replicas = int(getattr(study, "replicas", 1))
     sims = _point_params(study, "simulate")
     costs: list[StageCost] = []
+    chain = np.zeros(n_points)  # longest chain of tasks per point [s]
+    notes: list[str] = []
 
     sim_s = 0.0
     tile_s = 0.0
     n_v: list[float] = []
-    for point, p in zip(grid, sims):
-        strain = p.equilibration_strain + p.n_snapshots * p.snapshot_strain_interval
-        steps = strain * lfdem_steps_per_strain(point.phi, point.sigma, p.disp_max)
-        sim_s += steps * rates.simulate_step_s * (p.n_particles / rates.n_ref) ** SIMULATE_EXPONENT
-        tile_s += (
-            p.n_snapshots * rates.tile_frame_s * (p.n_particles / rates.n_ref) ** TILE_EXPONENT
-        )
+    for k, (point, p) in enumerate(zip(grid, sims)):
+        per_step = rates.simulate_step_s * (p.n_particles / rates.n_ref) ** SIMULATE_EXPONENT
+        n_step = model.steps_per_strain(point.phi, point.sigma, p.disp_max, p.n_particles)
+        task_s = [
+            (p.equilibration_strain + replica_snapshots(p.n_snapshots, r, replicas)
+             * p.snapshot_strain_interval) * n_step * per_step
+            for r in range(replicas)
+        ]  # fmt: skip
+        sim_s += sum(task_s)
+        frame_s = rates.tile_frame_s * (p.n_particles / rates.n_ref) ** TILE_EXPONENT
+        tile_s += p.n_snapshots * frame_s
+        chain[k] = max(task_s) + p.n_snapshots * frame_s
         n_v.append(N_V_PER_PARTICLE * p.n_particles)
+        if not model.covers(point.phi, point.sigma):
+            notes.append(f"{point.label}: outside the step model's measured span (extrapolated)")
+        if (point.phi, point.sigma) in model.jammed:
+            notes.append(f"{point.label}: jammed in the step measurement at N={model.n_particles}")
     frames = sum(p.n_snapshots for p in sims)
     costs.append(
         StageCost(
             "simulate",
-            n_points,
+            n_points * replicas,
             sim_s,
-            f"{sims[0].n_particles} particles, steps/strain from LF_DEM's counts",
+            f"{sims[0].n_particles} particles, {replicas} replica(s) per point",
         )
     )
     costs.append(StageCost("summarize", n_points, 0.05 * n_points, "averages"))
     costs.append(StageCost("tile", n_points, tile_s, f"{frames} tilings"))
     pair = [(v / rates.n_v_ref) ** PAIR_EXPONENT for v in n_v]
-    corr_s = sum(p.n_snapshots * rates.correlate_frame_s * w for p, w in zip(sims, pair))
-    costs.append(StageCost("correlate", n_points, corr_s, f"{frames} frames, N_v ~ {n_v[0]:.0f}"))
+    corr = [p.n_snapshots * rates.correlate_frame_s * w for p, w in zip(sims, pair)]
+    chain += np.array(corr) + rates.potential_s
+    costs.append(
+        StageCost("correlate", n_points, sum(corr), f"{frames} frames, N_v ~ {n_v[0]:.0f}")
+    )
     costs.append(StageCost("potential", n_points, n_points * rates.potential_s, "inversions"))
+    last = np.zeros(n_points)  # the slower of mc and freeenergy, per point
     if "mc" in study.params:
         mc = study.params_for("mc")
         sweeps = mc.n_sweeps + mc.n_tune_sweeps
-        mc_s = sum(sweeps * rates.mc_sweep_s * w for w in pair)
-        costs.append(StageCost("mc", n_points, mc_s, f"{sweeps} sweeps at physical N_v"))
+        mc_each = np.array([sweeps * rates.mc_sweep_s * w for w in pair])
+        last = np.maximum(last, mc_each)
+        costs.append(
+            StageCost("mc", n_points, float(mc_each.sum()), f"{sweeps} sweeps at physical N_v")
+        )
     if "freeenergy" in study.params:
         fe = study.params_for("freeenergy")
         sweeps = 0
@@ -241,25 +406,30 @@ def estimate_study(study: Any, rates: StageRates | None = None) -> CostEstimate:
             sweeps += len(fe.mechanical_mu) * (fe.n_sweeps + fe.n_tune_sweeps)
         if "npt" in fe.estimators:
             sweeps += fe.npt_sweeps + fe.n_tune_sweeps
-        fe_s = sum(sweeps * rates.mc_sweep_s * w for w in pair)
         evals = 0.0
         if "paper" in fe.estimators:
             evals = len(fe.mu_grid) * sum(
                 m * (v / rates.energy_eval_n_v) ** PAIR_EXPONENT
                 for v, m in zip(fe.paper_n_v, fe.paper_n_mc)
             )
-            fe_s += n_points * evals * rates.energy_eval_s
+        fe_each = np.array([sweeps * rates.mc_sweep_s * w + evals * rates.energy_eval_s
+                            for w in pair])  # fmt: skip
+        last = np.maximum(last, fe_each)
         costs.append(
             StageCost(
                 "freeenergy",
                 n_points,
-                fe_s,
+                float(fe_each.sum()),
                 f"{sweeps} sweeps + {evals:.3g} N_v-weighted evaluations",
             )
         )
     costs.append(StageCost("calibrate", 1, 1.0, "reweighting"))
     costs.append(StageCost("rheology", 1, 2.0, "flow diagram"))
-    return CostEstimate(study=study.name, stages=tuple(costs), rates=rates)
+    return CostEstimate(
+        study=study.name, stages=tuple(costs), rates=rates,
+        longest_chain_s=float((chain + last).max()) + 3.0, step_model=model.name,
+        notes=tuple(notes),
+    )  # fmt: skip
 
 
 def rates_path() -> Path:

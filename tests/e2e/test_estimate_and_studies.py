@@ -14,9 +14,13 @@ from forcespace.estimate import (
     SIMULATE_EXPONENT,
     StageRates,
     estimate_study,
-    load_rates,
+    fit_step_model,
+    lfdem_step_model,
     lfdem_steps_per_strain,
+    load_rates,
+    measured_step_model,
 )
+from forcespace.errors import DataFormatError
 from forcespace.studies import available_studies, study_path
 from forcespace.study.config import load_study
 from forcespace.study.pipeline import REGISTRY
@@ -63,8 +67,9 @@ def test_steps_per_strain_reproduces_the_lfdem_counts() -> None:
 
 
 def test_estimate_scales_with_size_and_strain() -> None:
-    paper = _load("paper")
-    base = estimate_study(paper, RATES)
+    paper = dataclasses.replace(_load("paper"), replicas=1)
+    lfdem = lfdem_step_model()
+    base = estimate_study(paper, RATES, lfdem)
     assert {s.stage for s in base.stages} >= {"simulate", "tile", "correlate", "mc", "freeenergy"}
     assert base.total_core_hours == pytest.approx(sum(s.core_hours for s in base.stages))
     # Simulation: 35 points, 21 strain units each, 2000 particles
@@ -77,10 +82,10 @@ def test_estimate_scales_with_size_and_strain() -> None:
     )
     assert base.stage("simulate").core_hours == pytest.approx(expected, rel=1e-12)
     doubled = dataclasses.replace(RATES, simulate_step_s=4e-3, mc_sweep_s=4e-3)
-    twice = estimate_study(paper, doubled)
+    twice = estimate_study(paper, doubled, lfdem)
     assert twice.stage("simulate").core_hours == pytest.approx(2 * expected)
     assert twice.stage("mc").core_hours == pytest.approx(2 * base.stage("mc").core_hours)
-    assert estimate_study(_load("tiny"), RATES).total_core_hours < 0.05 * base.total_core_hours
+    assert estimate_study(_load("tiny"), RATES, lfdem).total_core_hours < 0.05 * base.total_core_hours
     lines = base.lines()
     assert lines[-1].startswith("LF_DEM reference") and f"{LFDEM_PAPER_CORE_HOURS:g}" in lines[-1]
 
@@ -98,3 +103,57 @@ def test_estimate_command_with_a_rates_file(
     assert main(["estimate", str(study_path("paper")), "--rates", str(rates)]) == 2
     assert "malformed rates file" in capsys.readouterr().err
     assert math.isfinite(estimate_study(_load("demo"), RATES).total_core_hours)
+
+
+def _table(model, sizes=(500,), phis=(0.76, 0.78, 0.8), sigmas=(1.0, 10.0, 100.0), disp=1e-3):
+    points = [
+        {"phi": f, "sigma": g, "n_particles": n, "status": "steady", "disp_max": disp,
+         "steps_per_strain": model.steps_per_strain(f, g, disp, n)}
+        for n in sizes for f in phis for g in sigmas
+    ]  # fmt: skip
+    points.append({"phi": 0.82, "sigma": 100.0, "n_particles": 500, "status": "jammed"})
+    return {"points": points}
+
+
+def test_the_step_model_fit_recovers_a_known_model() -> None:
+    from forcespace.estimate import StepModel
+
+    truth = StepModel("truth", (10.0, 40.0, 0.5, 8.0), 500, 0.3)
+    fitted = fit_step_model(_table(truth, sizes=(500, 2000), disp=2e-3))
+    assert fitted.coef == pytest.approx(truth.coef, rel=1e-9, abs=1e-9)
+    assert fitted.n_exponent == pytest.approx(0.3, abs=1e-9)
+    assert fitted.covers(0.77, 5.0) and not fitted.covers(0.81, 5.0)
+    assert fitted.jammed == ((0.82, 100.0),)
+    assert fitted.steps_per_strain(0.79, 20.0, 1e-3, 1000) == pytest.approx(
+        truth.steps_per_strain(0.79, 20.0, 1e-3, 1000), rel=1e-9
+    )
+    one_size = fit_step_model(_table(truth))
+    assert one_size.n_exponent == 0.0
+    with pytest.raises(DataFormatError, match="3"):
+        fit_step_model({"points": _table(truth)["points"][:2]})
+    with pytest.raises(DataFormatError, match="malformed"):
+        fit_step_model({"rows": []})
+
+
+def test_the_shipped_step_table_is_forcespace_s_own_and_used_by_default() -> None:
+    model = measured_step_model()
+    assert "forcespace" in model.name and model.n_particles >= 500
+    # steady-state counts at disp_max = 1e-3 lie within a factor 3 of LF_DEM's where both exist
+    for phi, sigma in ((0.76, 1.0), (0.78, 10.0), (0.78, 100.0)):
+        ratio = model.steps_per_strain(phi, sigma, 1e-3) / lfdem_steps_per_strain(phi, sigma, 1e-3)
+        assert 1 / 3 < ratio < 3, (phi, sigma, ratio)
+    paper = _load("paper")
+    assert estimate_study(paper, RATES).step_model == model.name
+
+
+def test_replicas_cost_their_equilibration_and_shorten_the_longest_chain() -> None:
+    lfdem = lfdem_step_model()
+    one = estimate_study(dataclasses.replace(_load("paper"), replicas=1), RATES, lfdem)
+    four = estimate_study(dataclasses.replace(_load("paper"), replicas=4), RATES, lfdem)
+    # 4 x 1.0 equilibration + 200 x 0.1 against 1.0 + 20 strain per point
+    ratio = four.stage("simulate").core_hours / one.stage("simulate").core_hours
+    assert ratio == pytest.approx(24.0 / 21.0, rel=1e-12)
+    assert four.stage("simulate").tasks == 4 * one.stage("simulate").tasks
+    assert four.longest_chain_s < 0.35 * one.longest_chain_s
+    assert four.wall_hours(64) >= four.total_core_hours / 64
+    assert one.wall_hours(64) == pytest.approx(one.longest_chain_s / 3600)

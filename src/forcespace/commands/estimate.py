@@ -2,7 +2,10 @@
 
 A thin layer over :func:`forcespace.estimate.estimate_study`; rates are measured
 on first use (about a minute) and cached (``--remeasure`` measures again,
-``--rates FILE`` uses another cache file).
+``--rates FILE`` uses another cache file). Steps per unit strain come from
+forcespace's own measured counts (``--steps measured``, the default; ``--steps-table
+FILE`` for a table of your own from ``benchmarks/steps_per_strain.py``) or from
+LF_DEM's (``--steps lfdem``).
 """
 
 from __future__ import annotations
@@ -19,17 +22,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("study", type=Path, help="the study file (TOML)")
     parser.add_argument("--rates", type=Path, default=None, help="rates cache file (JSON)")
     parser.add_argument("--remeasure", action="store_true", help="measure the rates again")
+    parser.add_argument(
+        "--steps", choices=("measured", "lfdem"), default="measured",
+        help="steps per strain: forcespace's measured counts (default) or LF_DEM's",
+    )  # fmt: skip
+    parser.add_argument(
+        "--steps-table", type=Path, default=None,
+        help="a steps-per-strain table (JSON, benchmarks/steps_per_strain.py) for --steps measured",
+    )  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:
     """Load the study and the rates, print the per-stage table and the total."""
-    from forcespace.estimate import estimate_study, load_rates
+    from forcespace.estimate import (
+        estimate_study,
+        lfdem_step_model,
+        load_rates,
+        measured_step_model,
+    )
     from forcespace.study.config import load_study
     from forcespace.study.pipeline import REGISTRY
 
     study = load_study(args.study, registry=REGISTRY)
     rates = load_rates(args.rates, remeasure=args.remeasure)
-    estimate = estimate_study(study, rates)
+    model = lfdem_step_model() if args.steps == "lfdem" else measured_step_model(args.steps_table)
+    estimate = estimate_study(study, rates, model)
     print(
         f"{study.name}: {len(study.grid)} state points; rates measured {rates.measured} "
         f"on {rates.machine}"
