@@ -43,8 +43,16 @@ class _OutOfTime(Exception):
     pass
 
 
-def measure(n: int, phi: float, sigma: float, equilibration: float, window: float,
-            disp_max: float, max_s: float, seed: int) -> dict:
+def measure(
+    n: int,
+    phi: float,
+    sigma: float,
+    equilibration: float,
+    window: float,
+    disp_max: float,
+    max_s: float,
+    seed: int,
+) -> dict:
     """Steady-state steps per strain at one point (see the module docstring)."""
     record = 10
     p = SuspensionParams(
@@ -98,25 +106,42 @@ def main() -> None:
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     simulate(SuspensionParams(n_particles=50, equilibration_strain=0.001, n_snapshots=1))
-    print(f"N = {args.n}, disp_max = {args.disp_max}, equilibration {args.equilibration}, "
-          f"window {args.window}")
-    print(f"{'phi':>5s} {'sigma':>6s} {'steps/strain':>12s} {'vs LF_DEM model':>15s} "
-          f"{'rate':>9s} {'ms/step':>8s} {'wall s':>7s}  status")
+    print(
+        f"N = {args.n}, disp_max = {args.disp_max}, equilibration {args.equilibration}, "
+        f"window {args.window}"
+    )
+    print(
+        f"{'phi':>5s} {'sigma':>6s} {'steps/strain':>12s} {'vs LF_DEM model':>15s} "
+        f"{'rate':>9s} {'ms/step':>8s} {'wall s':>7s}  status"
+    )
     points = []
     for phi in args.phi:
         for sigma in args.sigma:
-            r = measure(args.n, phi, sigma, args.equilibration, args.window, args.disp_max,
-                        60.0 * args.max_minutes, args.seed)
+            r = measure(
+                args.n,
+                phi,
+                sigma,
+                args.equilibration,
+                args.window,
+                args.disp_max,
+                60.0 * args.max_minutes,
+                args.seed,
+            )
             points.append(r)
             if r["status"] == "steady":
                 ref = lfdem_steps_per_strain(phi, sigma, args.disp_max)
-                print(f"{phi:5.3f} {sigma:6g} {r['steps_per_strain']:12.0f} "
-                      f"{r['steps_per_strain'] / ref:15.3f} {r['mean_shear_rate']:9.3g} "
-                      f"{r['ms_per_step']:8.2f} {r['wall_s']:7.0f}  steady", flush=True)
+                print(
+                    f"{phi:5.3f} {sigma:6g} {r['steps_per_strain']:12.0f} "
+                    f"{r['steps_per_strain'] / ref:15.3f} {r['mean_shear_rate']:9.3g} "
+                    f"{r['ms_per_step']:8.2f} {r['wall_s']:7.0f}  steady",
+                    flush=True,
+                )
             else:
-                print(f"{phi:5.3f} {sigma:6g} {'-':>12s} {'-':>15s} {'-':>9s} {'-':>8s} "
-                      f"{r['wall_s']:7.0f}  {r['status']} at strain {r['strain_reached']:.3f}",
-                      flush=True)
+                print(
+                    f"{phi:5.3f} {sigma:6g} {'-':>12s} {'-':>15s} {'-':>9s} {'-':>8s} "
+                    f"{r['wall_s']:7.0f}  {r['status']} at strain {r['strain_reached']:.3f}",
+                    flush=True,
+                )
             if args.out:
                 table = {
                     "description": "forcespace's steady-state steps per unit strain "

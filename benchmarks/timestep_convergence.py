@@ -30,8 +30,15 @@ from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.run import simulate
 
 
-def steady_averages(n: int, phi: float, sigma: float, disp_max: float, equilibration: float,
-                    strain: float, seed: int) -> dict:
+def steady_averages(
+    n: int,
+    phi: float,
+    sigma: float,
+    disp_max: float,
+    equilibration: float,
+    strain: float,
+    seed: int,
+) -> dict:
     """Time-weighted steady-state eta_r, mu and shear rate at one disp_max."""
     record = 10
     p = SuspensionParams(
@@ -70,24 +77,32 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     simulate(SuspensionParams(n_particles=50, equilibration_strain=0.001, n_snapshots=1))
-    print(f"N = {args.n}, phi = {args.phi}, sigma = {args.sigma}, seed {args.seed}, "
-          f"average over strain {args.equilibration} .. {args.equilibration + args.strain}")
-    print(f"{'disp_max':>8s} {'eta_r':>16s} {'dev':>6s} {'mu':>16s} {'dev':>6s} "
-          f"{'rate':>18s} {'steps/strain':>12s} {'wall s':>7s}")
+    print(
+        f"N = {args.n}, phi = {args.phi}, sigma = {args.sigma}, seed {args.seed}, "
+        f"average over strain {args.equilibration} .. {args.equilibration + args.strain}"
+    )
+    print(
+        f"{'disp_max':>8s} {'eta_r':>16s} {'dev':>6s} {'mu':>16s} {'dev':>6s} "
+        f"{'rate':>18s} {'steps/strain':>12s} {'wall s':>7s}"
+    )
     ref = None
     for d in sorted(args.disp_max):
-        r = steady_averages(args.n, args.phi, args.sigma, d, args.equilibration, args.strain,
-                            args.seed)
+        r = steady_averages(
+            args.n, args.phi, args.sigma, d, args.equilibration, args.strain, args.seed
+        )
         ref = ref or r
 
-        def dev(name: str, r: dict = r) -> float:
+        def dev(name: str, r: dict = r, ref: dict = ref) -> float:
             err = math.hypot(r[name + "_err"], ref[name + "_err"])
             return (r[name] - ref[name]) / err if err > 0 else 0.0
 
-        print(f"{d:8.1e} {r['eta']:9.4g} ± {r['eta_err']:<5.2g} {dev('eta'):+6.2f} "
-              f"{r['mu']:9.4f} ± {r['mu_err']:<5.2g} {dev('mu'):+6.2f} "
-              f"{r['rate']:10.4g} ± {r['rate_err']:<5.2g} {r['steps_per_strain']:12.0f} "
-              f"{r['wall_s']:7.0f}", flush=True)
+        print(
+            f"{d:8.1e} {r['eta']:9.4g} ± {r['eta_err']:<5.2g} {dev('eta'):+6.2f} "
+            f"{r['mu']:9.4f} ± {r['mu_err']:<5.2g} {dev('mu'):+6.2f} "
+            f"{r['rate']:10.4g} ± {r['rate_err']:<5.2g} {r['steps_per_strain']:12.0f} "
+            f"{r['wall_s']:7.0f}",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -133,6 +133,11 @@ def test_run_toy_study(tmp_path, toy_pipeline, capsys) -> None:
     lines = capsys.readouterr().out.splitlines()
     assert lines[-1] == "toy: 5 tasks, 5 done, 0 to do"
     assert all(line.startswith("done  ") for line in lines[:-1])
+    assert main([*args, "--status"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].split() == ["state", "point", "sample", "square"]
+    assert table[1].split() == ["phi0.5_sigma1", "done", "done"]
+    assert table[-2:] == ["study-wide: summary done", "5 of 5 tasks done"]
     # one state point only (as a SLURM array job would), with the progress bar on stderr
     (tmp_path / "out" / "results" / "square").rename(tmp_path / "old_square")
     assert main([*args, "--point", "1"]) == 0

@@ -32,7 +32,8 @@ Every task is single-threaded, so core-hours are the summed task times; the wall
 time on a node of ``cores`` cores is at least the larger of (core-hours / cores)
 and the longest chain of tasks of one state point (its slowest replica, then its
 tiling, correlation, potential and the slower of Monte Carlo and free energy),
-:meth:`CostEstimate.wall_hours`. The reference is LF_DEM's cost for the paper study's simulations on this machine kind,
+:meth:`CostEstimate.wall_hours`. The reference is LF_DEM's cost for the paper
+study's simulations on this machine kind,
 about 310 core-hours (:data:`LFDEM_PAPER_CORE_HOURS`).
 
 >>> rates = StageRates(simulate_step_s=2e-3, n_ref=200, tile_frame_s=0.01,
@@ -79,11 +80,11 @@ __all__ = [
     "estimate_study",
     "fit_step_model",
     "lfdem_step_model",
-    "measured_step_model",
+    "lfdem_steps_per_strain",
     "load_rates",
     "measure_rates",
+    "measured_step_model",
     "rates_path",
-    "lfdem_steps_per_strain",
 ]
 
 LFDEM_PAPER_CORE_HOURS = 310.0
@@ -112,7 +113,9 @@ def lfdem_steps_per_strain(phi: float, sigma: float, disp_max: float) -> float:
 
 @dataclasses.dataclass(frozen=True)
 class StepModel:
-    """Steps per unit strain: ln n = c . (1, dphi, log10 sigma, dphi log10 sigma), dphi = phi - 0.78.
+    """Steps per unit strain: ln n = c . (1, dphi, log10 sigma, dphi log10 sigma).
+
+    dphi = phi - 0.78.
 
     At ``disp_max`` = 1e-3, scaled by 1e-3/disp_max (the step is disp_max over the
     fastest particle's speed) and by (N / ``n_particles``)^``n_exponent``.
@@ -143,10 +146,9 @@ class StepModel:
     def covers(self, phi: float, sigma: float) -> bool:
         """True if (phi, sigma) lies within the measured span."""
         eps = 1e-9
-        return (
-            self.phi_range[0] - eps <= phi <= self.phi_range[1] + eps
-            and self.sigma_range[0] * (1 - eps) <= sigma <= self.sigma_range[1] * (1 + eps)
-        )
+        return self.phi_range[0] - eps <= phi <= self.phi_range[1] + eps and self.sigma_range[0] * (
+            1 - eps
+        ) <= sigma <= self.sigma_range[1] * (1 + eps)
 
 
 def _step_features(phi: float, sigma: float) -> np.ndarray:
@@ -157,9 +159,7 @@ def _step_features(phi: float, sigma: float) -> np.ndarray:
 def lfdem_step_model() -> StepModel:
     """LF_DEM's counts (METHODS.md 10): 9,000 at (0.76, 1), 33,900 at (0.78, 10), 48,000 at
     (0.78, 100); 33,500 at N = 2000 against 33,900 at N = 500, so no N dependence."""
-    return StepModel(
-        "LF_DEM's counts", (_C0, _C1, _C2, 0.0), 500, 0.0, (0.76, 0.78), (1.0, 100.0)
-    )
+    return StepModel("LF_DEM's counts", (_C0, _C1, _C2, 0.0), 500, 0.0, (0.76, 0.78), (1.0, 100.0))
 
 
 def fit_step_model(table: dict[str, Any], name: str = "measured") -> StepModel:

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from forcespace.cli import main
+from forcespace.errors import DataFormatError
 from forcespace.estimate import (
     LFDEM_PAPER_CORE_HOURS,
     SIMULATE_EXPONENT,
@@ -20,7 +21,6 @@ from forcespace.estimate import (
     load_rates,
     measured_step_model,
 )
-from forcespace.errors import DataFormatError
 from forcespace.studies import available_studies, study_path
 from forcespace.study.config import load_study
 from forcespace.study.pipeline import REGISTRY
@@ -85,7 +85,9 @@ def test_estimate_scales_with_size_and_strain() -> None:
     twice = estimate_study(paper, doubled, lfdem)
     assert twice.stage("simulate").core_hours == pytest.approx(2 * expected)
     assert twice.stage("mc").core_hours == pytest.approx(2 * base.stage("mc").core_hours)
-    assert estimate_study(_load("tiny"), RATES, lfdem).total_core_hours < 0.05 * base.total_core_hours
+    assert (
+        estimate_study(_load("tiny"), RATES, lfdem).total_core_hours < 0.05 * base.total_core_hours
+    )
     lines = base.lines()
     assert lines[-1].startswith("LF_DEM reference") and f"{LFDEM_PAPER_CORE_HOURS:g}" in lines[-1]
 

@@ -44,7 +44,9 @@ def test_every_result_exists_and_loads(tiny_root: Path) -> None:
     assert flow.mu_star.shape == (2, 2)
     # the replicas are independent trajectories that share the point's snapshots
     point = results.grid[0]
-    sims = [load_result(t.path) for t in results.tasks if t.stage == "simulate" and t.point == point]
+    sims = [
+        load_result(t.path) for t in results.tasks if t.stage == "simulate" and t.point == point
+    ]
     assert [len(s.snapshots) for s in sims] == [2, 1]
     assert not np.array_equal(sims[0].snapshots[0].positions, sims[1].snapshots[0].positions)
     assert len(results.load("tile", point).tilings) == 3

@@ -238,7 +238,7 @@ def test_one_replica_keeps_the_per_point_keys(tmp_path) -> None:
     one = plan_study(make_study(replicas=1), REPLICA_STAGES, tmp_path)
     keys = [(t.key, t.seed) for t in per_point if t.stage == "sample"]
     assert [(t.key, t.seed) for t in one if t.stage == "sample"] == keys
-    assert [t.label for t in one if t.stage == "sample"][0] == "sample[phi0.5_sigma1]"
+    assert next(t.label for t in one if t.stage == "sample") == "sample[phi0.5_sigma1]"
 
 
 def test_replicas_run_apart_and_are_pooled_in_order(tmp_path) -> None:
@@ -277,7 +277,7 @@ def test_replicas_on_a_local_dask_cluster_match_serial(tmp_path) -> None:
 
 @pytest.mark.parametrize("value", [0, -1, 1.5, True, "2"])
 def test_bad_replica_counts_are_refused(value) -> None:
-    with pytest.raises(ParameterError, match="grid.replicas"):
+    with pytest.raises(ParameterError, match=r"grid\.replicas"):
         make_study(replicas=value)
 
 

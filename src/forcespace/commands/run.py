@@ -4,8 +4,9 @@ A thin layer over :func:`forcespace.study.runner.run_study`: it loads the study,
 takes the pipeline from ``forcespace.study.pipeline.PIPELINE`` (a tuple of
 :class:`~forcespace.study.runner.Stage`), runs every task that is not yet done
 under ``--root`` and prints a one-line summary. ``--dry-run`` lists the tasks
-and whether each is done; ``--point I`` runs only state point ``I`` (one SLURM
-array job per point, docs/cluster.md).
+and whether each is done; ``--status`` prints the stages x state points table of
+what is done (also while the study runs elsewhere); ``--point I`` runs only state
+point ``I`` (one SLURM array job per point, docs/cluster.md).
 """
 
 from __future__ import annotations
@@ -53,6 +54,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run only the per-point stages of state point I (0-based, in grid order)",
     )
     parser.add_argument("--dry-run", action="store_true", help="list the tasks, compute nothing")
+    parser.add_argument(
+        "--status",
+        action="store_true",
+        help="print the stages x state points table of finished tasks, compute nothing",
+    )
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
     parser.add_argument(
         "--no-report",
@@ -90,6 +96,12 @@ def run(args: argparse.Namespace) -> int:
     pipeline, registry = load_pipeline()
     study = load_study(args.study, registry=registry)
     root = args.root if args.root is not None else Path.cwd() / study.name
+    if args.status:
+        from forcespace.study.status import status_table
+
+        for line in status_table(plan_study(study, pipeline, root), lambda t: is_complete(t.path)):
+            print(line)
+        return 0
     if args.dry_run:
         tasks = plan_study(study, pipeline, root)
         for task in tasks:

@@ -225,13 +225,13 @@ def replica_snapshots(n_snapshots: int, replica: int | None, n_replicas: int) ->
 
 
 def compute_simulate(ctx: TaskContext) -> Result:
-    """Stage 1: simulate one replica of the state point (seed derived from the study seed,
-    point and replica).
+    """Stage 1: simulate one replica of the state point (seed from study, point, replica).
 
     Each replica is equilibrated on its own and records its share of the point's
-    snapshots (:func:`replica_snapshots`). The run checkpoints into the task's scratch folder every ``checkpoint_interval``
-    strain, so a killed study resumes a long simulation where it stopped (bit for bit
-    the same trajectory as an uninterrupted run).
+    snapshots (:func:`replica_snapshots`). The run checkpoints into the task's scratch
+    folder every ``checkpoint_interval`` strain, so a killed study resumes a long
+    simulation where it stopped (bit for bit the same trajectory as an uninterrupted
+    run).
     """
     from forcespace.suspension.run import simulate
 

@@ -188,9 +188,7 @@ class StudyRun:
         where += "" if replica is None else f" replica {replica}"
         raise ParameterError(f"no task {stage}{where} in study {self.study!r}")
 
-    def load(
-        self, stage: str, point: StatePoint | None = None, replica: int | None = None
-    ) -> Any:
+    def load(self, stage: str, point: StatePoint | None = None, replica: int | None = None) -> Any:
         """Load the result of ``stage`` at ``point`` (and ``replica``) from its file."""
         return load_result(self.record(stage, point, replica).path)
 
@@ -435,7 +433,8 @@ def run_study(
     ``None`` picks ``"serial"`` for at most one task to compute and ``"local"``
     otherwise. ``progress(done, total, info)`` reports tasks done over all stages
     and points (``info`` gives the per-stage counts and the latest progress line of
-    a running task, forwarded from Dask workers as throttled events). ``point_index`` restricts the run to the
+    a running task, forwarded from Dask workers as throttled events). ``point_index``
+    restricts the run to the
     per-point tasks of ``study.grid[point_index]`` (one array job per state point
     on a cluster; the study-wide stages then run in a final plain run). Raises
     whatever a task raises (after cancelling the rest); results already written
