@@ -61,10 +61,10 @@ def measure(
         record_interval=record, max_overlap=1.0,
     )  # fmt: skip
     start = time.perf_counter()
-    seen: dict[str, float] = {}
+    seen: list[float] = []  # strain at every recorded row (one per ``record`` steps)
 
     def watch(done: int, total: int, message: str = "") -> None:
-        seen["strain"] = done / 1000.0
+        seen.append(done / 1000.0)
         if time.perf_counter() - start > max_s:
             raise _OutOfTime
 
@@ -74,10 +74,16 @@ def measure(
         strain, rate = traj.rheology.strain, traj.rheology.shear_rate
     except (_OutOfTime, ConvergenceError) as exc:
         status = "out_of_time" if isinstance(exc, _OutOfTime) else "jammed"
-        return {
+        out = {
             "phi": phi, "sigma": sigma, "n_particles": n, "status": status,
-            "strain_reached": seen.get("strain", 0.0), "wall_s": time.perf_counter() - start,
+            "strain_reached": seen[-1] if seen else 0.0, "wall_s": time.perf_counter() - start,
+            "disp_max": disp_max,
         }  # fmt: skip
+        half = len(seen) // 2  # the second half of the run: a lower bound if not yet steady
+        if len(seen) > 10 and seen[-1] > seen[half]:
+            out["steps_per_strain_late"] = (len(seen) - 1 - half) * record / (seen[-1] - seen[half])
+            out["strain_late_from"] = seen[half]
+        return out
     wall = time.perf_counter() - start
     steady = strain >= equilibration
     rows = int(steady.sum())
@@ -137,9 +143,11 @@ def main() -> None:
                     flush=True,
                 )
             else:
+                late = r.get("steps_per_strain_late", float("nan"))
                 print(
-                    f"{phi:5.3f} {sigma:6g} {'-':>12s} {'-':>15s} {'-':>9s} {'-':>8s} "
-                    f"{r['wall_s']:7.0f}  {r['status']} at strain {r['strain_reached']:.3f}",
+                    f"{phi:5.3f} {sigma:6g} {late:12.0f} {'-':>15s} {'-':>9s} {'-':>8s} "
+                    f"{r['wall_s']:7.0f}  {r['status']} at strain {r['strain_reached']:.3f} "
+                    f"(steps/strain over the second half of the run)",
                     flush=True,
                 )
             if args.out:
