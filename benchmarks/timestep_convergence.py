@@ -2,6 +2,7 @@
 
     python benchmarks/timestep_convergence.py [--n 500] [--phi 0.78] [--sigma 10]
         [--disp-max 1e-3 2e-3 4e-3] [--equilibration 1.0] [--strain 2.0] [--seed 1]
+        [--springs explicit|implicit] [--explicit-reference]
 
 For each ``--disp-max`` the same random start (``--seed``) is sheared at (phi, sigma)
 under stress control; after ``--equilibration`` strain the time-weighted steady-state
@@ -10,7 +11,9 @@ eta_r, mu = sigma_xy / P and the shear rate are averaged over ``--strain`` strai
 Printed per disp_max: the averages with errors, their deviation from the smallest
 disp_max in units of the combined error, steps per strain and wall time. The time
 step is a numerical parameter: a larger disp_max is acceptable where the deviations
-stay within the statistical errors.
+stay within the statistical errors. ``--springs`` chooses the contact-spring scheme
+(forcespace.suspension.step); with ``--explicit-reference`` the first row, against
+which the deviations are measured, is the explicit scheme at the smallest disp_max.
 """
 
 from __future__ import annotations
@@ -38,13 +41,14 @@ def steady_averages(
     equilibration: float,
     strain: float,
     seed: int,
+    springs: str = "explicit",
 ) -> dict:
     """Time-weighted steady-state eta_r, mu and shear rate at one disp_max."""
     record = 10
     p = SuspensionParams(
         n_particles=n, phi=phi, sigma=sigma, disp_max=disp_max, seed=seed,
         equilibration_strain=equilibration, n_snapshots=2, snapshot_strain_interval=strain,
-        record_interval=record,
+        record_interval=record, springs=springs,
     )  # fmt: skip
     start = time.perf_counter()
     rh = simulate(p).rheology
@@ -75,6 +79,8 @@ def main() -> None:
     ap.add_argument("--equilibration", type=float, default=1.0)
     ap.add_argument("--strain", type=float, default=2.0)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--springs", choices=("explicit", "implicit"), default="explicit")
+    ap.add_argument("--explicit-reference", action="store_true")
     args = ap.parse_args()
     simulate(SuspensionParams(n_particles=50, equilibration_strain=0.001, n_snapshots=1))
     print(
@@ -82,13 +88,16 @@ def main() -> None:
         f"average over strain {args.equilibration} .. {args.equilibration + args.strain}"
     )
     print(
-        f"{'disp_max':>8s} {'eta_r':>16s} {'dev':>6s} {'mu':>16s} {'dev':>6s} "
+        f"{'springs':>8s} {'disp_max':>8s} {'eta_r':>16s} {'dev':>6s} {'mu':>16s} {'dev':>6s} "
         f"{'rate':>18s} {'steps/strain':>12s} {'wall s':>7s}"
     )
     ref = None
-    for d in sorted(args.disp_max):
+    runs = [(args.springs, d) for d in sorted(args.disp_max)]
+    if args.explicit_reference:
+        runs.insert(0, ("explicit", min(args.disp_max)))
+    for springs, d in runs:
         r = steady_averages(
-            args.n, args.phi, args.sigma, d, args.equilibration, args.strain, args.seed
+            args.n, args.phi, args.sigma, d, args.equilibration, args.strain, args.seed, springs
         )
         ref = ref or r
 
@@ -97,7 +106,7 @@ def main() -> None:
             return (r[name] - ref[name]) / err if err > 0 else 0.0
 
         print(
-            f"{d:8.1e} {r['eta']:9.4g} ± {r['eta_err']:<5.2g} {dev('eta'):+6.2f} "
+            f"{springs:>8s} {d:8.1e} {r['eta']:9.4g} ± {r['eta_err']:<5.2g} {dev('eta'):+6.2f} "
             f"{r['mu']:9.4f} ± {r['mu_err']:<5.2g} {dev('mu'):+6.2f} "
             f"{r['rate']:10.4g} ± {r['rate_err']:<5.2g} {r['steps_per_strain']:12.0f} "
             f"{r['wall_s']:7.0f}",

@@ -132,3 +132,55 @@ def test_lees_edwards_images_see_the_affine_flow(dense_state):
             np.array([True]),
         )
         assert np.allclose(f[k], fk[0], rtol=1e-10, atol=1e-12)
+
+
+def test_implicit_springs_relax_an_overlap_monotonically():
+    """Two overlapping frictionless unit disks, no flow to speak of, a step 10x the
+    explicit stability limit: with linearly implicit springs the approach speed is
+    2 f/(1 + 2 (X + k_n abar dt)) and the overlap shrinks without changing sign; the
+    explicit scheme at the same step overshoots past contact."""
+    import dataclasses
+
+    h0 = -0.01
+    kw = dict(control="rate", shear_rate=1e-9, sigma=10.0, mu_f=0.0, disp_max=0.05)
+    explicit, m = _two(2.0 + h0, **kw)
+    implicit_model = Model.from_params(
+        SuspensionParams(n_particles=2, phi=0.1, springs="implicit", **kw)
+    )
+    x_c = 0.25 * 4.0 * m.kn * m.t_c  # contact dashpot X = a1 g1(1) 4 k_n t_c
+    f = m.kn * 1.0 * (-h0) + 0.5  # spring k_n abar |h| plus the contact repulsion a1a2/(a1+a2)
+    dt_limit = (1.0 + 2.0 * x_c) / (2.0 * m.kn)  # explicit: |1 - lambda dt| < 1 needs dt < 2x this
+    dt_s = 10.0 * dt_limit
+    state = dataclasses.replace(explicit, dt_last=dt_s)
+
+    ev = Engine(implicit_model, "qdldl").evaluate(state)
+    u = ev.velocity.reshape(2, 3)
+    v_n = u[1, 0] - u[0, 0]
+    assert v_n == pytest.approx(2.0 * f / (1.0 + 2.0 * (x_c + m.kn * dt_s)), rel=1e-9)
+    assert ev.dt == pytest.approx(dt_s, rel=1e-12)  # the matrix's step is the one taken
+    after = advance(state, ev, implicit_model)
+    h1 = after.positions[1, 0] - after.positions[0, 0] - 2.0
+    assert h0 < h1 < 0.0  # relaxed, still in contact
+    assert after.dt_last == pytest.approx(ev.dt_accuracy)
+
+    ev_e = Engine(m, "qdldl").evaluate(explicit)
+    v_e = ev_e.velocity.reshape(2, 3)
+    assert v_e[1, 0] - v_e[0, 0] == pytest.approx(2.0 * f / (1.0 + 2.0 * x_c), rel=1e-9)
+    assert ev_e.dt > dt_limit  # disp_max lets the explicit step exceed its limit ...
+    jumped = advance(explicit, ev_e, m)
+    assert jumped.positions[1, 0] - jumped.positions[0, 0] - 2.0 > -h0  # ... and it overshoots
+
+
+def test_spring_stiffness_goes_to_contacts_only():
+    from forcespace.suspension import kernels
+
+    coef = np.ones((4, 6))
+    state = np.array([0, 1, 2, 3], dtype=np.int8)  # none, frictionless, sticking, sliding
+    radii = np.array([1.0, 1.4, 1.0, 1.4, 1.0])
+    pi = np.array([0, 0, 1, 2])
+    pj = np.array([1, 2, 3, 4])
+    kernels.add_spring_stiffness(coef, state, radii, pi, pj, 10.0, 4.0)
+    abar = 0.5 * (radii[pi] + radii[pj])
+    np.testing.assert_allclose(coef[:, 0], [1.0, *(1.0 + 10.0 * abar[1:])])
+    np.testing.assert_allclose(coef[:, 1], [1.0, 1.0, 1.0 + 4.0 * abar[2], 1.0])
+    np.testing.assert_array_equal(coef[:, 2:], 1.0)

@@ -123,6 +123,24 @@ def pair_terms(
 
 
 @njit(cache=True)
+def add_spring_stiffness(coef, state, radii, pair_i, pair_j, kn_dt, kt_dt):  # pragma: no cover
+    """Add the contact springs' k dt to the dissipative form of contact pairs, in place.
+
+    X += k_n dt abar on every contact (the normal spring k_n abar |h|), A += k_t dt abar
+    on sticking contacts (the tangential spring k_t abar u; a sliding contact's force is
+    capped by Coulomb and has no tangential stiffness). See step.py, "implicit".
+    """
+    for k in range(coef.shape[0]):
+        s = state[k]
+        if s == _NONE:
+            continue
+        abar = 0.5 * (radii[pair_i[k]] + radii[pair_j[k]])
+        coef[k, 0] += kn_dt * abar
+        if s == _STICKING:
+            coef[k, 1] += kt_dt * abar
+
+
+@njit(cache=True)
 def _pair_modes(k, u, pair_i, pair_j, shift, normal, coef, dvx):  # pragma: no cover
     """(v_n, v_s, v_q) of pair k for velocities u (3N,) and image velocity dvx along x."""
     i = pair_i[k]

@@ -86,6 +86,10 @@ class SuspensionParams(Params):
     seed: int = 0  # seed of the initial configuration
     solver: Literal["auto", "cholmod", "qdldl", "splu"] = "auto"
     integrator: Literal["euler", "predictor_corrector"] = "euler"
+    # contact springs in the step: "explicit" (LF_DEM's) or "implicit" (linearly implicit:
+    # their stiffness k dt enters the resistance matrix, which lifts the stability limit
+    # dt < ~2 A/(k abar) that the explicit springs put on the step; step.py)
+    springs: Literal["explicit", "implicit"] = "explicit"
     checkpoint_interval: float = 0.5  # strain between checkpoints (when a path is given)
 
     def validate(self) -> None:
@@ -118,6 +122,7 @@ class SuspensionParams(Params):
         require_positive("max_overlap", self.max_overlap)
         require_choice("solver", self.solver, ("auto", "cholmod", "qdldl", "splu"))
         require_choice("integrator", self.integrator, ("euler", "predictor_corrector"))
+        require_choice("springs", self.springs, ("explicit", "implicit"))
         require_positive("checkpoint_interval", self.checkpoint_interval)
 
     @property

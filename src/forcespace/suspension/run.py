@@ -58,7 +58,7 @@ _STATE_ARRAYS = (
     "contact_state",
     "disp_na",
 )
-_STATE_SCALARS = ("le_offset", "time", "strain", "step", "strain_rebuild")
+_STATE_SCALARS = ("le_offset", "time", "strain", "step", "strain_rebuild", "dt_last")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -209,6 +209,8 @@ def _load_checkpoint(ck: Path, params: SuspensionParams):
         raise DataFormatError(f"{ck}: checkpoint was written for other parameters")
     kwargs = {k: data[f"state_{k}"] for k in _STATE_ARRAYS}
     for k in _STATE_SCALARS:
+        if f"state_{k}" not in data:  # a field added since the checkpoint: its default
+            continue
         v = data[f"state_{k}"]
         kwargs[k] = int(v) if k == "step" else float(v)
     kwargs["box"] = tuple(float(v) for v in data["state_box"])

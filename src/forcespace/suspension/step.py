@@ -7,6 +7,24 @@ and tangential springs, and the Verlet-list check). The state is a frozen value;
 :class:`Engine` only caches the pattern and the symbolic factorization of the
 current pair list.
 
+Contact springs (``springs``): "explicit" evaluates the spring forces at the start
+of the step (LF_DEM). Their stiffness then bounds the step: a contact's normal and
+tangential modes relax at rates k abar / X_c and k_t abar / A_c (X_c, A_c the contact
+dashpot's coefficients), and explicit Euler needs dt below about twice their inverse,
+so the adaptive step settles at that bound whatever disp_max is (measured:
+benchmarks/timestep_convergence.py). "implicit" takes the springs linearly implicit
+(backward Euler on their linearization): with dt_s the step size,
+
+    F_spring(x + U dt_s) ~ F_spring(x) - dt_s K U,
+    K: k_n abar on the squeeze mode, k_t abar on the slip mode of sticking contacts,
+
+so (R + dt_s K) U = F(x): K dt_s is added to the contact pairs' X and A and the whole
+stress-controlled solve, the rate and the stresses go through unchanged (the spring
+increment is counted with the contact's resistive force). dt_s is the previous step's
+disp_max / v_max (the state's ``dt_last``); the step taken is min(dt_s, disp_max /
+v_max), so the matrix never assumes a shorter step than the one taken. Both schemes
+are first order and agree as dt -> 0.
+
 Stress control (Mari et al. 2015): with R U_H = b_H (unit rate, affine drive) and
 R U_RC = F_spring + F_rep, the stress splits as sigma = rate sigma_H + sigma_RC and
 
@@ -49,6 +67,7 @@ class Model:
     shear_rate: float  # imposed rate (nan in stress control)
     disp_max: float
     skin: float
+    implicit_springs: bool = False
 
     @classmethod
     def from_params(cls, p: SuspensionParams) -> Model:
@@ -67,6 +86,7 @@ class Model:
             shear_rate=math.nan if p.stress_controlled else float(p.shear_rate),
             disp_max=p.disp_max,
             skin=p.skin,
+            implicit_springs=p.springs == "implicit",
         )
 
     def list_cutoff(self, a_max: float) -> float:
@@ -92,6 +112,7 @@ class State:
     contact_state: np.ndarray  # (E,) int8 ContactState
     disp_na: np.ndarray  # (N, 2) non-affine displacement since the last rebuild [a]
     strain_rebuild: float  # strain at the last rebuild
+    dt_last: float = 0.0  # disp_max / v_max of the last step (implicit springs' dt_s)
 
     @property
     def cell_matrix(self) -> np.ndarray:
@@ -105,7 +126,8 @@ class Evaluation:
 
     velocity: np.ndarray  # (3N,) (U_x, U_y, Omega) per particle
     shear_rate: float
-    dt: float
+    dt: float  # the step to take
+    dt_accuracy: float  # disp_max / v_max
     normal: np.ndarray
     branch: np.ndarray
     gap: np.ndarray
@@ -216,6 +238,11 @@ class Engine:
         (normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_t, cstate) = pair_terms(
             state, m
         )
+        dt_s = state.dt_last if m.implicit_springs else 0.0
+        if dt_s > 0.0:
+            kernels.add_spring_stiffness(
+                coef, cstate, state.radii, state.pair_i, state.pair_j, m.kn * dt_s, m.kt * dt_s
+            )
         data = assemble(
             state.radii,
             state.pair_i,
@@ -278,7 +305,8 @@ class Engine:
         v_na = np.hypot(uv[:, 0] - rate * state.positions[:, 1], uv[:, 1]).max()
         v_slide = np.abs(slip[contact]).max() if contact.any() else 0.0
         v_max = max(v_na, v_slide, abs(rate))
-        dt = m.disp_max / v_max if v_max > 0.0 else m.disp_max
+        dt_accuracy = m.disp_max / v_max if v_max > 0.0 else m.disp_max
+        dt = min(dt_accuracy, dt_s) if dt_s > 0.0 else dt_accuracy
         residual = 0.0
         if check_residual:
             full = pat.full(data)
@@ -297,6 +325,7 @@ class Engine:
             velocity=u,
             shear_rate=float(rate),
             dt=float(dt),
+            dt_accuracy=float(dt_accuracy),
             normal=normal,
             branch=branch,
             gap=gap,
@@ -362,6 +391,7 @@ def _displace(
         xi_t=xi_t,
         contact_state=base.contact_state,
         disp_na=disp_na,
+        dt_last=base.dt_accuracy,
     )
     if not check_list:
         return new
