@@ -2,7 +2,7 @@
 
     python benchmarks/steps_per_strain.py [--n 500] [--phi 0.76 0.78 0.80]
         [--sigma 1 10 100] [--equilibration 1.0] [--window 0.3] [--disp-max 1e-3]
-        [--max-minutes 20] [--out steps.json]
+        [--max-minutes 20] [--springs explicit|implicit] [--out steps.json]
 
 For each state point a random start is sheared (stress control, the paper's model,
 Euler, ``--disp-max``) for ``--equilibration`` strain, then the steps taken over the
@@ -52,13 +52,14 @@ def measure(
     disp_max: float,
     max_s: float,
     seed: int,
+    springs: str = "explicit",
 ) -> dict:
     """Steady-state steps per strain at one point (see the module docstring)."""
     record = 10
     p = SuspensionParams(
         n_particles=n, phi=phi, sigma=sigma, disp_max=disp_max, seed=seed,
         equilibration_strain=equilibration, n_snapshots=2, snapshot_strain_interval=window,
-        record_interval=record, max_overlap=1.0,
+        record_interval=record, max_overlap=1.0, springs=springs,
     )  # fmt: skip
     start = time.perf_counter()
     seen: list[float] = []  # strain at every recorded row (one per ``record`` steps)
@@ -77,7 +78,7 @@ def measure(
         out = {
             "phi": phi, "sigma": sigma, "n_particles": n, "status": status,
             "strain_reached": seen[-1] if seen else 0.0, "wall_s": time.perf_counter() - start,
-            "disp_max": disp_max,
+            "disp_max": disp_max, "springs": springs,
         }  # fmt: skip
         half = len(seen) // 2  # the second half of the run: a lower bound if not yet steady
         if len(seen) > 10 and seen[-1] > seen[half]:
@@ -96,6 +97,7 @@ def measure(
             (len(strain) - rows) * record / max(equilibration, 1e-12)),
         "mean_shear_rate": float(np.mean(rate[steady])),
         "ms_per_step": 1e3 * wall / total_steps, "wall_s": wall, "disp_max": disp_max,
+        "springs": springs,
     }  # fmt: skip
 
 
@@ -109,12 +111,13 @@ def main() -> None:
     ap.add_argument("--disp-max", type=float, default=1e-3)
     ap.add_argument("--max-minutes", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--springs", choices=("explicit", "implicit"), default="explicit")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     simulate(SuspensionParams(n_particles=50, equilibration_strain=0.001, n_snapshots=1))
     print(
-        f"N = {args.n}, disp_max = {args.disp_max}, equilibration {args.equilibration}, "
-        f"window {args.window}"
+        f"N = {args.n}, springs {args.springs}, disp_max = {args.disp_max}, "
+        f"equilibration {args.equilibration}, window {args.window}"
     )
     print(
         f"{'phi':>5s} {'sigma':>6s} {'steps/strain':>12s} {'vs LF_DEM model':>15s} "
@@ -132,6 +135,7 @@ def main() -> None:
                 args.disp_max,
                 60.0 * args.max_minutes,
                 args.seed,
+                args.springs,
             )
             points.append(r)
             if r["status"] == "steady":

@@ -115,10 +115,13 @@ def lfdem_steps_per_strain(phi: float, sigma: float, disp_max: float) -> float:
 class StepModel:
     """Steps per unit strain: ln n = c . (1, dphi, log10 sigma, dphi log10 sigma).
 
-    dphi = phi - 0.78.
+    dphi = phi - 0.78, for one contact-spring scheme (``springs``).
 
-    At ``disp_max`` = 1e-3, scaled by 1e-3/disp_max (the step is disp_max over the
-    fastest particle's speed) and by (N / ``n_particles``)^``n_exponent``.
+    At ``disp_max`` = 1e-3, scaled by (1e-3/disp_max)^``disp_exponent`` and by
+    (N / ``n_particles``)^``n_exponent``. The step is disp_max over the fastest speed,
+    so the exponent is 1 where that speed is physical (implicit springs); with explicit
+    springs the speed grows with the step (the stability bound, suspension.step) and
+    the measured exponent is about 0.25.
     ``phi_range`` and ``sigma_range`` are the measured span (outside it the model
     extrapolates; :meth:`covers`).
     """
@@ -130,6 +133,8 @@ class StepModel:
     phi_range: tuple[float, float] = (0.0, 1.0)
     sigma_range: tuple[float, float] = (0.0, math.inf)
     jammed: tuple[tuple[float, float], ...] = ()  # (phi, sigma) seen to jam at n_particles
+    disp_exponent: float = 1.0
+    springs: str = "explicit"
 
     def steps_per_strain(
         self, phi: float, sigma: float, disp_max: float, n_particles: int | None = None
@@ -138,7 +143,7 @@ class StepModel:
         if sigma <= 0 or disp_max <= 0:
             raise ParameterError(f"sigma={sigma} and disp_max={disp_max} must be positive")
         x = _step_features(phi, sigma)
-        n = math.exp(float(np.dot(self.coef, x))) * (1e-3 / disp_max)
+        n = math.exp(float(np.dot(self.coef, x))) * (1e-3 / disp_max) ** self.disp_exponent
         if n_particles is not None:
             n *= (n_particles / self.n_particles) ** self.n_exponent
         return n
@@ -162,49 +167,64 @@ def lfdem_step_model() -> StepModel:
     return StepModel("LF_DEM's counts", (_C0, _C1, _C2, 0.0), 500, 0.0, (0.76, 0.78), (1.0, 100.0))
 
 
-def fit_step_model(table: dict[str, Any], name: str = "measured") -> StepModel:
-    """Fit a :class:`StepModel` to a ``benchmarks/steps_per_strain.py`` table.
+def fit_step_model(
+    table: dict[str, Any], name: str = "measured", springs: str = "explicit"
+) -> StepModel:
+    """Fit a :class:`StepModel` to the ``springs`` points of a steps-per-strain table.
 
-    Steady points only, counts scaled to disp_max = 1e-3. With points at two or more
-    N at the same (phi, sigma), the N exponent is fitted too (else 0). The interaction
-    term is fitted only with at least 5 state points (else 0).
+    The table is ``benchmarks/steps_per_strain.py``'s (points without ``springs`` are
+    explicit). Steady points only. With points at two or more N the N exponent is
+    fitted (else 0); at two or more disp_max the disp_max exponent (else 1); the
+    interaction term only with at least 5 state points (else 0).
     """
     try:
-        points = [p for p in table["points"] if p.get("status") == "steady"]
+        mine = [p for p in table["points"] if p.get("springs", "explicit") == springs]
+        points = [p for p in mine if p.get("status") == "steady"]
         jammed = tuple(
-            (float(p["phi"]), float(p["sigma"]))
-            for p in table["points"]
-            if p.get("status") == "jammed"
+            (float(p["phi"]), float(p["sigma"])) for p in mine if p.get("status") == "jammed"
         )
         rows = [
             (float(p["phi"]), float(p["sigma"]), int(p["n_particles"]),
-             math.log(float(p["steps_per_strain"]) * float(p["disp_max"]) / 1e-3))
+             float(p["disp_max"]), math.log(float(p["steps_per_strain"])))
             for p in points
         ]  # fmt: skip
     except (KeyError, TypeError, ValueError) as exc:
         raise DataFormatError(f"{name}: malformed steps-per-strain table ({exc})") from exc
     if len(rows) < 3:
-        raise DataFormatError(f"{name}: {len(rows)} steady points; a step model needs 3")
+        raise DataFormatError(
+            f"{name}: {len(rows)} steady points with {springs} springs; a step model needs 3"
+        )
     sizes = sorted({r[2] for r in rows})
     n_ref = max(sizes, key=lambda n: sum(r[2] == n for r in rows))
-    design = np.array([[*_step_features(r[0], r[1]), math.log(r[2] / n_ref)] for r in rows])
-    target = np.array([r[3] for r in rows])
+    design = np.array(
+        [[*_step_features(r[0], r[1]), math.log(r[2] / n_ref), math.log(1e-3 / r[3])]
+         for r in rows]
+    )  # fmt: skip
+    target = np.array([r[4] for r in rows])
     use = [0, 1, 2] + ([3] if len({(r[0], r[1]) for r in rows}) >= 5 else [])
     if len(sizes) > 1:
         use.append(4)
+    if len({r[3] for r in rows}) > 1:
+        use.append(5)
+    else:  # one disp_max: the exponent is taken as 1
+        target = target - design[:, 5]
     sol, *_ = np.linalg.lstsq(design[:, use], target, rcond=None)
-    full = np.zeros(5)
+    full = np.zeros(6)
     full[use] = sol
+    if 5 not in use:
+        full[5] = 1.0
     phis = [r[0] for r in rows]
     sigmas = [r[1] for r in rows]
     return StepModel(
         name, (float(full[0]), float(full[1]), float(full[2]), float(full[3])), n_ref,
         float(full[4]), (min(phis), max(phis)), (min(sigmas), max(sigmas)), jammed,
+        float(full[5]), springs,
     )  # fmt: skip
 
 
-def measured_step_model(path: str | Path | None = None) -> StepModel:
-    """forcespace's own steady-state step counts (the shipped table, or ``path``)."""
+def measured_step_model(path: str | Path | None = None, springs: str = "explicit") -> StepModel:
+    """forcespace's own steady-state step counts with ``springs`` (the shipped table, or
+    ``path``)."""
     if path is None:
         from importlib.resources import files
 
@@ -216,7 +236,9 @@ def measured_step_model(path: str | Path | None = None) -> StepModel:
         table = json.loads(text)
     except ValueError as exc:
         raise DataFormatError(f"{source}: not JSON ({exc})") from exc
-    return fit_step_model(table, name=f"forcespace's counts ({source})")
+    return fit_step_model(
+        table, name=f"forcespace's counts, {springs} springs ({source})", springs=springs
+    )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -338,16 +360,16 @@ def estimate_study(
     """Expected core-hours of every stage of ``study`` (a loaded :class:`~forcespace.study.Study`).
 
     ``rates`` default: :func:`load_rates` (measured on first use, then cached);
-    ``step_model`` default: :func:`measured_step_model`.
+    ``step_model`` default: :func:`measured_step_model` for the study's contact springs.
     """
     from forcespace.study.pipeline import replica_snapshots
 
     rates = load_rates() if rates is None else rates
-    model = measured_step_model() if step_model is None else step_model
     grid = study.grid
     n_points = len(grid)
     replicas = int(getattr(study, "replicas", 1))
     sims = _point_params(study, "simulate")
+    model = measured_step_model(springs=sims[0].springs) if step_model is None else step_model
     costs: list[StageCost] = []
     chain = np.zeros(n_points)  # longest chain of tasks per point [s]
     notes: list[str] = []

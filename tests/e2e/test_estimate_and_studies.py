@@ -130,7 +130,17 @@ def test_the_step_model_fit_recovers_a_known_model() -> None:
         truth.steps_per_strain(0.79, 20.0, 1e-3, 1000), rel=1e-9
     )
     one_size = fit_step_model(_table(truth))
-    assert one_size.n_exponent == 0.0
+    assert one_size.n_exponent == 0.0 and one_size.disp_exponent == 1.0
+    # explicit springs: the step count barely falls with disp_max (exponent fitted)
+    pinned = StepModel("pinned", (10.0, 40.0, 0.5, 8.0), 500, 0.0, disp_exponent=0.25)
+    table = _table(pinned, disp=1e-3)
+    table["points"] += _table(pinned, disp=4e-3)["points"]
+    assert fit_step_model(table).disp_exponent == pytest.approx(0.25, abs=1e-9)
+    for p in table["points"]:
+        p["springs"] = "implicit"
+    assert fit_step_model(table, springs="implicit").springs == "implicit"
+    with pytest.raises(DataFormatError, match="explicit springs"):
+        fit_step_model(table)  # no explicit points left
     with pytest.raises(DataFormatError, match="3"):
         fit_step_model({"points": _table(truth)["points"][:2]})
     with pytest.raises(DataFormatError, match="malformed"):

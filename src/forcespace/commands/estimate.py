@@ -45,7 +45,12 @@ def run(args: argparse.Namespace) -> int:
 
     study = load_study(args.study, registry=REGISTRY)
     rates = load_rates(args.rates, remeasure=args.remeasure)
-    model = lfdem_step_model() if args.steps == "lfdem" else measured_step_model(args.steps_table)
+    springs = study.params_for("simulate", study.grid[0]).springs
+    model = (
+        lfdem_step_model()
+        if args.steps == "lfdem"
+        else measured_step_model(args.steps_table, springs=springs)
+    )
     estimate = estimate_study(study, rates, model)
     print(
         f"{study.name}: {len(study.grid)} state points; rates measured {rates.measured} "
