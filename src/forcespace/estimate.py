@@ -4,9 +4,11 @@ Measured once and cached (:func:`measure_rates`, a small JSON under the user's
 cache folder, keyed by the machine and forcespace's version), for one core:
 
 * ``simulate``: seconds per time step at ``n_ref`` particles (phi = 0.78,
-  sigma = 10, over 0.2 strain from a random start); a step costs ~ N^1.2
-  (sparse Cholesky of the 3N x 3N resistance matrix: DEPENDENCIES.md measures
-  N^1.14 for CHOLMOD, plus linear pair terms);
+  sigma = 10, over 0.2 strain from a random start) and at ``n_large`` = 2000 (the
+  paper's N; 60 steps after a short start), interpolated as a power of N between the
+  two (without the large-N rate: ~ N^1.2, the sparse Cholesky of the 3N x 3N
+  resistance matrix: DEPENDENCIES.md measures N^1.14 for CHOLMOD, plus linear pair
+  terms);
   steps per unit strain come from a :class:`StepModel`, ln n = c . (1, dphi,
   log10 sigma, dphi log10 sigma) with dphi = phi - 0.78, scaled by 1e-3/disp_max:
   by default forcespace's own steady-state counts
@@ -254,9 +256,21 @@ class StageRates:
     mc_sweep_s: float
     energy_eval_s: float
     energy_eval_n_v: int = 300  # N_v of the uniform configurations behind energy_eval_s
+    simulate_step_large_s: float | None = None  # seconds per step at n_large particles
+    n_large: int = 2000
     machine: str = ""
     forcespace_version: str = __version__
     measured: str = ""
+
+    def simulate_step(self, n_particles: int) -> float:
+        """Seconds per time step at ``n_particles`` (module docstring)."""
+        if self.simulate_step_large_s is None or self.n_large == self.n_ref:
+            exponent = SIMULATE_EXPONENT
+        else:
+            exponent = math.log(self.simulate_step_large_s / self.simulate_step_s) / math.log(
+                self.n_large / self.n_ref
+            )
+        return self.simulate_step_s * (n_particles / self.n_ref) ** exponent
 
     def to_json(self) -> str:
         """JSON text of the rates."""
@@ -378,7 +392,7 @@ def estimate_study(
     tile_s = 0.0
     n_v: list[float] = []
     for k, (point, p) in enumerate(zip(grid, sims)):
-        per_step = rates.simulate_step_s * (p.n_particles / rates.n_ref) ** SIMULATE_EXPONENT
+        per_step = rates.simulate_step(p.n_particles)
         n_step = model.steps_per_strain(point.phi, point.sigma, p.disp_max, p.n_particles)
         task_s = [
             (p.equilibration_strain + replica_snapshots(p.n_snapshots, r, replicas)
@@ -494,6 +508,8 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     traj = simulate(sp)
     step_s = (time.perf_counter() - start) / max(1, len(traj.rheology.strain))
 
+    large = _large_step_s(2000)
+
     report(progress, 1, 5, "tile")
     build_tilings(traj.snapshots[:1], TilingParams())
     tile_s = _best_time(lambda: build_tilings(traj.snapshots, TilingParams())) / len(traj.snapshots)
@@ -526,6 +542,8 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     return StageRates(
         simulate_step_s=step_s,
         n_ref=n_ref,
+        simulate_step_large_s=large,
+        n_large=2000,
         tile_frame_s=tile_s,
         correlate_frame_s=corr_s,
         n_v_ref=n_v_ref,
@@ -536,6 +554,29 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
         machine=f"{platform.node()} {platform.machine()} {os.cpu_count()} cpu",
         measured=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
     )
+
+
+def _large_step_s(n: int, steps: int = 60) -> float:
+    """Seconds per step at ``n`` particles (phi 0.78, sigma 10), after 40 steps from a random start.
+
+    The step's cost is the factorization of the Verlet-list pattern, which is already
+    dense at a random start, so a short run gives the steady-state cost.
+    """
+    from forcespace.suspension.initial import random_configuration
+    from forcespace.suspension.params import SuspensionParams
+    from forcespace.suspension.resistance import resolve_solver
+    from forcespace.suspension.step import Engine, Model, advance, initial_state
+
+    model = Model.from_params(SuspensionParams(n_particles=n, phi=0.78, sigma=10.0))
+    x, radii, side = random_configuration(n, 0.78, np.random.default_rng(0))
+    state = initial_state(x, radii, (side, side), model)
+    engine = Engine(model, resolve_solver("auto", n))
+    for _ in range(40):
+        state = advance(state, engine.evaluate(state), model)
+    start = time.perf_counter()
+    for _ in range(steps):
+        state = advance(state, engine.evaluate(state), model)
+    return (time.perf_counter() - start) / steps
 
 
 @dataclasses.dataclass(frozen=True)

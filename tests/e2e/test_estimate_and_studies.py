@@ -84,6 +84,13 @@ def test_estimate_scales_with_size_and_strain() -> None:
     doubled = dataclasses.replace(RATES, simulate_step_s=4e-3, mc_sweep_s=4e-3)
     twice = estimate_study(paper, doubled, lfdem)
     assert twice.stage("simulate").core_hours == pytest.approx(2 * expected)
+    # a step timed at N = 2000 as well replaces the N^1.2 law by the measured power
+    timed = dataclasses.replace(RATES, simulate_step_large_s=2e-3 * 10.0**1.1, n_large=2000)
+    assert timed.simulate_step(2000) == pytest.approx(2e-3 * 10.0**1.1)
+    assert timed.simulate_step(500) == pytest.approx(2e-3 * 2.5**1.1)
+    assert estimate_study(paper, timed, lfdem).stage("simulate").core_hours == pytest.approx(
+        expected * 10.0 ** (1.1 - SIMULATE_EXPONENT)
+    )
     assert twice.stage("mc").core_hours == pytest.approx(2 * base.stage("mc").core_hours)
     assert (
         estimate_study(_load("tiny"), RATES, lfdem).total_core_hours < 0.05 * base.total_core_hours
