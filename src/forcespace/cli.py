@@ -6,6 +6,12 @@ Subcommands are the modules of :mod:`forcespace.commands`, discovered with
 break the CLI: its subcommand is listed as unavailable and, when invoked, reports
 the import error. Every :class:`~forcespace.errors.ForcespaceError` becomes one
 line on stderr, ``forcespace: error: ...``, and exit status 2.
+
+Every task is single-threaded by design (one core per task; core-hours are summed
+task times), so the console script sets the BLAS thread pools to one thread unless
+the user has set them (Dask's workers do the same): a multi-threaded CHOLMOD beside
+other tasks only oversubscribes the cores (measured: twice the step time at N = 2000
+with one other task on a 2-core machine).
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import importlib
+import os
 import pkgutil
 import sys
 import traceback
@@ -23,6 +30,7 @@ from forcespace._version import __version__
 from forcespace.errors import ForcespaceError
 
 PROG = "forcespace"
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 _REQUIRED = ("NAME", "HELP", "add_arguments", "run")
 
 
@@ -105,6 +113,8 @@ def main(argv: Sequence[str] | None = None, *, package: str = "forcespace.comman
 
     ``package`` is where subcommands are discovered (tests point it elsewhere).
     """
+    for name in BLAS_THREAD_VARIABLES:  # before the commands import numpy (module docstring)
+        os.environ.setdefault(name, "1")
     parser = build_parser(discover_commands(package))
     args = parser.parse_args(argv)
     try:

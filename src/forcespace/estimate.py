@@ -137,6 +137,9 @@ class StepModel:
     jammed: tuple[tuple[float, float], ...] = ()  # (phi, sigma) seen to jam at n_particles
     disp_exponent: float = 1.0
     springs: str = "explicit"
+    # (phi, sigma, steps per strain at disp_max 1e-3 and n_particles): points that ran out
+    # of time in the measurement, with the count over the second half of their run
+    lower_bounds: tuple[tuple[float, float, float], ...] = ()
 
     def steps_per_strain(
         self, phi: float, sigma: float, disp_max: float, n_particles: int | None = None
@@ -145,7 +148,11 @@ class StepModel:
         if sigma <= 0 or disp_max <= 0:
             raise ParameterError(f"sigma={sigma} and disp_max={disp_max} must be positive")
         x = _step_features(phi, sigma)
-        n = math.exp(float(np.dot(self.coef, x))) * (1e-3 / disp_max) ** self.disp_exponent
+        n = math.exp(float(np.dot(self.coef, x)))
+        for bphi, bsigma, bound in self.lower_bounds:
+            if math.isclose(bphi, phi) and math.isclose(bsigma, sigma):
+                n = max(n, bound)
+        n *= (1e-3 / disp_max) ** self.disp_exponent
         if n_particles is not None:
             n *= (n_particles / self.n_particles) ** self.n_exponent
         return n
@@ -185,6 +192,9 @@ def fit_step_model(
         jammed = tuple(
             (float(p["phi"]), float(p["sigma"])) for p in mine if p.get("status") == "jammed"
         )
+        slow = [
+            p for p in mine if p.get("status") == "out_of_time" and "steps_per_strain_late" in p
+        ]
         rows = [
             (float(p["phi"]), float(p["sigma"]), int(p["n_particles"]),
              float(p["disp_max"]), math.log(float(p["steps_per_strain"])))
@@ -215,12 +225,18 @@ def fit_step_model(
     full[use] = sol
     if 5 not in use:
         full[5] = 1.0
+    bounds = tuple(
+        (float(p["phi"]), float(p["sigma"]),
+         float(p["steps_per_strain_late"]) * (float(p["disp_max"]) / 1e-3) ** full[5]
+         * (n_ref / int(p["n_particles"])) ** full[4])
+        for p in slow
+    )  # fmt: skip
     phis = [r[0] for r in rows]
     sigmas = [r[1] for r in rows]
     return StepModel(
         name, (float(full[0]), float(full[1]), float(full[2]), float(full[3])), n_ref,
         float(full[4]), (min(phis), max(phis)), (min(sigmas), max(sigmas)), jammed,
-        float(full[5]), springs,
+        float(full[5]), springs, bounds,
     )  # fmt: skip
 
 
@@ -408,6 +424,14 @@ def estimate_study(
             notes.append(f"{point.label}: outside the step model's measured span (extrapolated)")
         if (point.phi, point.sigma) in model.jammed:
             notes.append(f"{point.label}: jammed in the step measurement at N={model.n_particles}")
+        if any(
+            math.isclose(b[0], point.phi) and math.isclose(b[1], point.sigma)
+            for b in model.lower_bounds
+        ):
+            notes.append(
+                f"{point.label}: not steady within the step measurement's time; "
+                "its late-run count is used as a lower bound"
+            )
     frames = sum(p.n_snapshots for p in sims)
     costs.append(
         StageCost(

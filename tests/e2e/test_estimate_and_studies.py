@@ -121,6 +121,8 @@ def _table(model, sizes=(500,), phis=(0.76, 0.78, 0.8), sigmas=(1.0, 10.0, 100.0
         for n in sizes for f in phis for g in sigmas
     ]  # fmt: skip
     points.append({"phi": 0.82, "sigma": 100.0, "n_particles": 500, "status": "jammed"})
+    points.append({"phi": 0.8, "sigma": 100.0, "n_particles": 500, "status": "out_of_time",
+                   "disp_max": disp, "steps_per_strain_late": 1e9})  # fmt: skip
     return {"points": points}
 
 
@@ -133,6 +135,8 @@ def test_the_step_model_fit_recovers_a_known_model() -> None:
     assert fitted.n_exponent == pytest.approx(0.3, abs=1e-9)
     assert fitted.covers(0.77, 5.0) and not fitted.covers(0.81, 5.0)
     assert fitted.jammed == ((0.82, 100.0),)
+    # a point that ran out of time: its late count bounds the model from below
+    assert fitted.steps_per_strain(0.8, 100.0, 2e-3, 500) == pytest.approx(1e9, rel=1e-9)
     assert fitted.steps_per_strain(0.79, 20.0, 1e-3, 1000) == pytest.approx(
         truth.steps_per_strain(0.79, 20.0, 1e-3, 1000), rel=1e-9
     )
