@@ -3,7 +3,9 @@
 1. Measures the per-stage rates on this machine (forcespace.estimate.measure_rates,
    about a minute) and prints the paper study's core-hours per stage and in total,
    with the ratio to LF_DEM's reference for the paper study's simulations (about
-   310 core-hours on this machine kind; the issue's target for all stages: < 150).
+   310 core-hours on this machine kind; the issue's target for all stages: < 150),
+   for the shipped study (LF_DEM's explicit contact springs, disp_max 1e-3) and for
+   the same study with implicit springs at disp_max 2e-3 (docs/studies.md).
 2. Runs the tiny study end to end in this process (serial scheduler, every stage)
    and builds its report, and compares the report's time per figure with the floor
    of the same number of bare matplotlib PNGs (one line plot each) rendered here.
@@ -13,6 +15,7 @@ Run: python benchmarks/bench_pipeline.py
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import shutil
 import tempfile
@@ -48,11 +51,22 @@ def main() -> None:
     print(f"rates: {rates.to_json()}")
     for line in estimate.lines():
         print(line)
-    total = estimate.total_core_hours
-    print(
-        f"paper study, all stages: {total:.1f} core-hours = {total / LFDEM_PAPER_CORE_HOURS:.2f} "
-        f"x LF_DEM's {LFDEM_PAPER_CORE_HOURS:g} (target < 150 core-hours)"
+    implicit = dataclasses.replace(
+        paper,
+        params={
+            **paper.params,
+            "simulate": paper.params["simulate"].replace(springs="implicit", disp_max=2e-3),
+        },
     )
+    for label, est in (("explicit springs, disp_max 1e-3", estimate),
+                       ("implicit springs, disp_max 2e-3", estimate_study(implicit, rates))):  # fmt: skip
+        total = est.total_core_hours
+        print(
+            f"paper study ({label}), all stages: {total:.1f} core-hours = "
+            f"{total / LFDEM_PAPER_CORE_HOURS:.2f} x LF_DEM's {LFDEM_PAPER_CORE_HOURS:g} "
+            f"(target < 150 core-hours); simulate {est.stage('simulate').core_hours:.1f}; "
+            f"wall >= {est.wall_hours(64):.1f} h on one 64-core node"
+        )
 
     tiny = load_study(study_path("tiny"), registry=REGISTRY)
     with tempfile.TemporaryDirectory() as tmp:
