@@ -58,8 +58,11 @@ def main() -> None:
             "simulate": paper.params["simulate"].replace(springs="implicit", disp_max=2e-3),
         },
     )
-    for label, est in (("explicit springs, disp_max 1e-3", estimate),
-                       ("implicit springs, disp_max 2e-3", estimate_study(implicit, rates))):  # fmt: skip
+    variants = (
+        ("explicit springs, disp_max 1e-3", estimate),
+        ("implicit springs, disp_max 2e-3", estimate_study(implicit, rates)),
+    )
+    for label, est in variants:
         total = est.total_core_hours
         print(
             f"paper study ({label}), all stages: {total:.1f} core-hours = "
