@@ -584,7 +584,10 @@ def _large_step_s(n: int, steps: int = 60) -> float:
     """Seconds per step at ``n`` particles (phi 0.78, sigma 10), after 40 steps from a random start.
 
     The step's cost is the factorization of the Verlet-list pattern, which is already
-    dense at a random start, so a short run gives the steady-state cost.
+    dense at a random start, so a short run gives the steady-state cost. The median
+    over the steps: a Verlet-list rebuild (a new symbolic analysis, about a second at
+    N = 2000) comes every few hundred to thousands of steps in steady state but every
+    few dozen right after a random start, and would double a short run's mean.
     """
     from forcespace.suspension.initial import random_configuration
     from forcespace.suspension.params import SuspensionParams
@@ -597,10 +600,12 @@ def _large_step_s(n: int, steps: int = 60) -> float:
     engine = Engine(model, resolve_solver("auto", n))
     for _ in range(40):
         state = advance(state, engine.evaluate(state), model)
-    start = time.perf_counter()
+    times = []
     for _ in range(steps):
+        start = time.perf_counter()
         state = advance(state, engine.evaluate(state), model)
-    return (time.perf_counter() - start) / steps
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
 
 
 @dataclasses.dataclass(frozen=True)
