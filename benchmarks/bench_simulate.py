@@ -10,6 +10,11 @@ ms per step, the ratio step / (factorization + solves) (target <= 1.5), steps pe
 unit strain in the timed window, seconds per unit strain, and the same at LF_DEM's
 step count, against LF_DEM's reference (METHODS.md 10: 220 s at N = 500, 1530 s at
 N = 2000 on this machine kind; target <= 1/3 of it at N = 2000).
+
+The steps per strain of the timed window are those of a transient right after a random
+start, a few times fewer than in steady state (about 29,000-40,000 at this state with
+explicit springs, the same as LF_DEM's: benchmarks/steps_per_strain.py). Compare at
+equal steps; the "transient dt" ratio is not a steady-state figure.
 """
 
 from __future__ import annotations
@@ -150,7 +155,7 @@ def main() -> None:
         if ref:
             line += (
                 f"; LF_DEM {ref:.0f} s/strain -> ratio {b['s_per_strain_lfdem_steps'] / ref:.3f}"
-                f" at equal steps, {b['s_per_strain'] / ref:.3f} at our dt"
+                f" at equal steps, {b['s_per_strain'] / ref:.3f} at the transient's dt"
             )
         print(line)
 
