@@ -51,7 +51,13 @@ from forcespace.report.summary import COLUMNS, StudySummary
 __all__ = ["SECTIONS", "build_report", "software_versions"]
 
 SECTIONS: tuple[tuple[str, str, str], ...] = (
-    ("simulate", "Stage 1: simulation", "Steady-state rheology of the sheared monolayer."),
+    (
+        "simulate",
+        "Stage 1: simulation",
+        "Steady-state rheology of the sheared monolayer. With several replicas per state "
+        "point ([grid] replicas), the trajectory figures show the first replica; the "
+        "averages and tables pool all of them.",
+    ),
     ("summarize", "Stage 1: simulated rheology across the grid", ""),
     ("tile", "Stage 2: force tilings", "Tiling box, tiling stresses and vertex density."),
     ("correlate", "Stage 3: pair correlation in force space", "g2(h), clustering and lobes."),
