@@ -128,3 +128,33 @@ def test_steady_state_matches_lfdem_reference_run():
     eta = rh.mean_eta_r(0.4)
     assert ref_eta / 1.5 < eta < 1.5 * ref_eta
     assert traj.max_overlap <= 0.03
+
+
+def test_implicit_springs_keep_the_rheology_at_fewer_steps():
+    """N = 200, phi = 0.76, sigma = 10, 1.5 strain after 0.5, one seed (~30 s): implicit
+    springs at disp_max 2e-3 against LF_DEM's explicit springs at 1e-3. The step is no
+    longer pinned by the springs' stability, so it takes well under 0.6 of the steps
+    (measured 0.45 here, 0.44-0.49 at N = 500); the steady eta_r and mu agree within the
+    run-to-run scatter of runs this short (eta_r within a factor 1.6, mu within 0.06)."""
+    from forcespace.study.pipeline import time_weighted_mean
+
+    out = {}
+    for springs, disp in (("explicit", 1e-3), ("implicit", 2e-3)):
+        p = SuspensionParams(
+            n_particles=200, phi=0.76, sigma=10.0, disp_max=disp, springs=springs, seed=4,
+            equilibration_strain=0.5, n_snapshots=2, snapshot_strain_interval=1.5,
+            record_interval=10,
+        )  # fmt: skip
+        traj = simulate(p)
+        rh = traj.rheology
+        m = rh.strain >= 0.5
+        sxy = time_weighted_mean(rh.sigma_xy[m], rh.dt[m], 5)[0]
+        rate = time_weighted_mean(rh.shear_rate[m], rh.dt[m], 5)[0]
+        pressure = time_weighted_mean(rh.pressure[m], rh.dt[m], 5)[0]
+        steps = (m.sum() - 1) * 10 / (rh.strain[m][-1] - rh.strain[m][0])
+        out[springs] = (sxy / rate, sxy / pressure, steps)
+        assert traj.overlap_ok
+    (eta_e, mu_e, n_e), (eta_i, mu_i, n_i) = out["explicit"], out["implicit"]
+    assert n_i < 0.6 * n_e, (n_i, n_e)
+    assert abs(np.log(eta_i / eta_e)) < np.log(1.6), (eta_i, eta_e)
+    assert abs(mu_i - mu_e) < 0.06, (mu_i, mu_e)
