@@ -190,6 +190,19 @@ def regrow(grid: CellGrid) -> CellGrid:
     return build_grid(grid.s, grid.matrix, grid.cutoff, capacity=2 * grid.cell_id.shape[1])
 
 
+@njit(inline="always")
+def _offset_cell(ca, cb, da, db, n_a, n_b):  # pragma: no cover - compiled
+    """(cell, image shift a, image shift b) of the home cell (ca, cb) at offset (da, db).
+
+    The one (cell, image) pair each offset maps to (module docstring).
+    """
+    a = ca + da
+    sa = a // n_a
+    b = cb + db
+    sb = b // n_b
+    return (a - sa * n_a) * n_b + (b - sb * n_b), sa, sb
+
+
 @njit(cache=True, fastmath=_FAST)
 def local_energy(i, t0, t1, geometry, store, kargs):  # pragma: no cover
     """Sum of V(h_j + image - h) over every partner j != i and every image, for a
@@ -201,15 +214,9 @@ def local_energy(i, t0, t1, geometry, store, kargs):  # pragma: no cover
     cb = min(int(t1 * n_b), n_b - 1)
     e = 0.0
     for o in range(offsets.shape[0]):
-        a = ca + offsets[o, 0]
-        sa = a // n_a
-        a -= sa * n_a
-        b = cb + offsets[o, 1]
-        sb = b // n_b
-        b -= sb * n_b
+        c, sa, sb = _offset_cell(ca, cb, offsets[o, 0], offsets[o, 1], n_a, n_b)
         b0 = sa - t0
         b1 = sb - t1
-        c = a * n_b + b
         for k in range(cell_count[c]):
             if cell_id[c, k] == i:
                 continue
@@ -241,16 +248,10 @@ def local_energy_change(i, t0, t1, n0, n1, geometry, store, kargs):  # pragma: n
     e_old = 0.0
     e_new = 0.0
     for o in range(offsets.shape[0]):
-        a = ca + offsets[o, 0]
-        sa = a // n_a
-        a -= sa * n_a
-        b = cb + offsets[o, 1]
-        sb = b // n_b
-        b -= sb * n_b
+        c, sa, sb = _offset_cell(ca, cb, offsets[o, 0], offsets[o, 1], n_a, n_b)
         b0 = sa - t0
         b1 = sb - t1
-        c = a * n_b + b
-        home = a == ca and b == cb  # only the home cell (any image) can hold i itself
+        home = c == ca * n_b + cb  # only the home cell (any image) can hold i itself
         for k in range(cell_count[c]):
             if home and cell_id[c, k] == i:
                 continue
@@ -283,13 +284,7 @@ def pair_sums(geometry, store, t, kargs, dmap):  # pragma: no cover
         ca = min(int(t0 * n_a), n_a - 1)
         cb = min(int(t1 * n_b), n_b - 1)
         for o in range(offsets.shape[0]):
-            a = ca + offsets[o, 0]
-            sa = a // n_a
-            a -= sa * n_a
-            b = cb + offsets[o, 1]
-            sb = b // n_b
-            b -= sb * n_b
-            c = a * n_b + b
+            c, sa, sb = _offset_cell(ca, cb, offsets[o, 0], offsets[o, 1], n_a, n_b)
             for k in range(cell_count[c]):
                 if cell_id[c, k] == i and sa == 0 and sb == 0:
                     continue
@@ -342,13 +337,7 @@ def pair_energy_sum(geometry, store, t, kargs):  # pragma: no cover
                 u1 = cell_t[home, k, 1] - t1
                 e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
         for o in range(offsets.shape[0]):
-            a = ca + offsets[o, 0]
-            sa = a // n_a
-            a -= sa * n_a
-            b = cb + offsets[o, 1]
-            sb = b // n_b
-            b -= sb * n_b
-            c = a * n_b + b
+            c, sa, sb = _offset_cell(ca, cb, offsets[o, 0], offsets[o, 1], n_a, n_b)
             for k in range(cell_count[c]):
                 u0 = cell_t[c, k, 0] + sa - t0
                 u1 = cell_t[c, k, 1] + sb - t1
