@@ -88,8 +88,7 @@ def measure(
     wall = time.perf_counter() - start
     steady = strain >= equilibration
     rows = int(steady.sum())
-    span = float(strain[steady][-1] - strain[steady][0]) if rows > 1 else float("nan")
-    steps = (rows - 1) * record / span
+    steps = traj.steps_per_strain(equilibration)
     total_steps = len(strain) * record
     return {
         "phi": phi, "sigma": sigma, "n_particles": n, "status": status,

@@ -51,7 +51,8 @@ def steady_averages(
         record_interval=record, springs=springs,
     )  # fmt: skip
     start = time.perf_counter()
-    rh = simulate(p).rheology
+    traj = simulate(p)
+    rh = traj.rheology
     wall = time.perf_counter() - start
     mask = rh.strain >= equilibration
     dt = rh.dt[mask]
@@ -64,8 +65,7 @@ def steady_averages(
         "disp_max": disp_max, "eta": eta, "eta_err": eta * math.hypot(sxy_e / sxy, rate_e / rate),
         "mu": mu, "mu_err": mu * math.hypot(sxy_e / sxy, press_e / press),
         "rate": rate, "rate_err": rate_e,
-        "steps_per_strain": (int(mask.sum()) - 1) * record / float(rh.strain[mask][-1]
-                                                                  - rh.strain[mask][0]),
+        "steps_per_strain": traj.steps_per_strain(equilibration),
         "wall_s": wall,
     }  # fmt: skip
 

@@ -151,8 +151,7 @@ def test_implicit_springs_keep_the_rheology_at_fewer_steps():
         sxy = time_weighted_mean(rh.sigma_xy[m], rh.dt[m], 5)[0]
         rate = time_weighted_mean(rh.shear_rate[m], rh.dt[m], 5)[0]
         pressure = time_weighted_mean(rh.pressure[m], rh.dt[m], 5)[0]
-        steps = (m.sum() - 1) * 10 / (rh.strain[m][-1] - rh.strain[m][0])
-        out[springs] = (sxy / rate, sxy / pressure, steps)
+        out[springs] = (sxy / rate, sxy / pressure, traj.steps_per_strain(0.5))
         assert traj.overlap_ok
     (eta_e, mu_e, n_e), (eta_i, mu_i, n_i) = out["explicit"], out["implicit"]
     assert n_i < 0.6 * n_e, (n_i, n_e)

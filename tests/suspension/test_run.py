@@ -115,3 +115,17 @@ def test_predictor_corrector_agrees_with_euler():
         assert np.nanmax(traj.rheology.stress_error) < 1e-12
         eta[integ] = traj.rheology.mean_eta_r(0.05)
     assert eta["predictor_corrector"] == pytest.approx(eta["euler"], rel=0.01)
+
+
+def test_steps_per_strain_does_not_depend_on_the_record_interval():
+    """The same run recorded every step and every 5 steps: the counts agree up to the
+    rows' granularity, and every-step rows give exactly (steps - 1) / strain span."""
+    every = simulate(SuspensionParams(**{**SMALL, "record_interval": 1}))
+    fifth = simulate(SuspensionParams(**SMALL))
+    strain = every.rheology.strain
+    late = strain[strain >= 0.05]
+    assert every.steps_per_strain(0.05) == pytest.approx(
+        np.diff(late).size / float(late[-1] - late[0]), rel=1e-12
+    )
+    assert fifth.steps_per_strain(0.05) == pytest.approx(every.steps_per_strain(0.05), rel=0.05)
+    assert np.isnan(every.steps_per_strain(1e3))

@@ -76,6 +76,17 @@ class Trajectory(Result):
 
     SCHEMA_VERSION = 1
 
+    def steps_per_strain(self, strain_min: float = 0.0) -> float:
+        """Time steps per unit strain over the recorded rows at strain >= ``strain_min``.
+
+        One row every ``record_interval`` steps, so (rows - 1) record_interval steps span
+        the strain from the first to the last of them; nan with fewer than two rows.
+        """
+        strain = self.rheology.strain[self.rheology.strain >= strain_min]
+        if strain.size < 2 or strain[-1] <= strain[0]:
+            return math.nan
+        return (strain.size - 1) * self.params.record_interval / float(strain[-1] - strain[0])
+
 
 def simulate(
     params: SuspensionParams,
