@@ -19,17 +19,21 @@ from sample_paths import LFDEM_PAR as PAR
 from sample_paths import requires_lfdem_sample
 
 
+def _frame_geometry(s):
+    """(velocity vector (3N,), pair distances, unit normals, radii of i, radii of j)."""
+    u = np.column_stack((s.velocities, s.angular_velocities)).ravel()
+    br = s.branch_vectors
+    r = np.linalg.norm(br, axis=1)
+    return u, r, br / r[:, None], s.radii[s.pair_i], s.radii[s.pair_j]
+
+
 @requires_lfdem_sample
 def test_lubrication_matches_lfdem_output():
     from forcespace.io.lfdem import load_lfdem
 
     run = load_lfdem(PAR, INT)
     for s in run.snapshots:
-        u = np.column_stack((s.velocities, s.angular_velocities)).ravel()
-        br = s.branch_vectors
-        r = np.linalg.norm(br, axis=1)
-        nv = br / r[:, None]
-        ai, aj = s.radii[s.pair_i], s.radii[s.pair_j]
+        u, r, nv, ai, aj = _frame_geometry(s)
         xi = 2 * r / (ai + aj) - 2
         free = s.contact_state == 0
         coef = np.zeros((r.size, 6))
@@ -61,11 +65,7 @@ def test_normal_contact_force_matches_lfdem_output():
 
     run = load_lfdem(PAR, INT)
     for s in run.snapshots:
-        u = np.column_stack((s.velocities, s.angular_velocities)).ravel()
-        br = s.branch_vectors
-        r = np.linalg.norm(br, axis=1)
-        nv = br / r[:, None]
-        ai, aj = s.radii[s.pair_i], s.radii[s.pair_j]
+        u, r, nv, ai, aj = _frame_geometry(s)
         c = s.contact_state != 0
         coef = np.zeros((r.size, 6))
         for k in np.flatnonzero(c):
