@@ -10,7 +10,9 @@ cache folder, keyed by the machine and forcespace's version), for one core:
   resistance matrix: DEPENDENCIES.md measures N^1.14 for CHOLMOD, plus linear pair
   terms);
   steps per unit strain come from a :class:`StepModel`, ln n = c . (1, dphi,
-  log10 sigma, dphi log10 sigma) with dphi = phi - 0.78, scaled by 1e-3/disp_max:
+  log10 sigma, dphi log10 sigma) with dphi = phi - 0.78, scaled by
+  (1e-3/disp_max)^alpha (alpha fitted; about 0.25 with explicit springs, 1 with
+  implicit ones):
   by default forcespace's own steady-state counts
   (:func:`measured_step_model`, fitted to ``forcespace/data/steps_per_strain.json``,
   written by ``benchmarks/steps_per_strain.py``), or LF_DEM's
@@ -107,10 +109,9 @@ _C1 = (_C0 - math.log(9_000)) / 0.02
 
 
 def lfdem_steps_per_strain(phi: float, sigma: float, disp_max: float) -> float:
-    """LF_DEM's steps per unit strain at (phi, sigma), scaled by 1e-3/disp_max."""
-    if sigma <= 0 or disp_max <= 0:
-        raise ParameterError(f"sigma={sigma} and disp_max={disp_max} must be positive")
-    return math.exp(_C0 + _C1 * (phi - 0.78) + _C2 * math.log10(sigma)) * (1e-3 / disp_max)
+    """LF_DEM's steps per unit strain at (phi, sigma), scaled by 1e-3/disp_max
+    (:func:`lfdem_step_model`)."""
+    return lfdem_step_model().steps_per_strain(phi, sigma, disp_max)
 
 
 @dataclasses.dataclass(frozen=True)
