@@ -434,9 +434,9 @@ def run_study(
     otherwise. ``progress(done, total, info)`` reports tasks done over all stages
     and points (``info`` gives the per-stage counts and the latest progress line of
     a running task, forwarded from Dask workers as throttled events). ``point_index``
-    restricts the run to the
-    per-point tasks of ``study.grid[point_index]`` (one array job per state point
-    on a cluster; the study-wide stages then run in a final plain run). Raises
+    restricts the run to the per-point tasks of ``study.grid[point_index]`` (one
+    array job per state point on a cluster; the study-wide stages then run in a
+    final plain run). Raises
     whatever a task raises (after cancelling the rest); results already written
     stay valid for the next run.
     """
