@@ -7,9 +7,11 @@ disp_max = 1e-3. For each N: a random start is sheared for ``--warmup-strain``, 
 ``--steps`` steps are timed, each followed by one more numeric Cholesky factorization
 plus two solves of that step's matrix (the physical floor of a step), timed apart. Printed:
 ms per step, the ratio step / (factorization + solves) (target <= 1.5), steps per
-unit strain in the timed window, seconds per unit strain, and the same at LF_DEM's
+unit strain in the timed window, seconds per unit strain, the same at LF_DEM's
 step count, against LF_DEM's reference (METHODS.md 10: 220 s at N = 500, 1530 s at
-N = 2000 on this machine kind; target <= 1/3 of it at N = 2000).
+N = 2000 on this machine kind; target <= 1/3 of it at N = 2000), and the time of one
+factorization + two solves of the last step's matrix with every installed sparse
+back-end (PARDISO, CHOLMOD, qdldl), as ratios to the fastest, measured in the same run.
 
 The steps per strain of the timed window are those of a transient right after a random
 start, a few times fewer than in steady state (about 29,000-40,000 at this state with
@@ -30,9 +32,10 @@ import time
 
 import numpy as np
 
+from forcespace.errors import ParameterError
 from forcespace.suspension.initial import random_configuration
 from forcespace.suspension.params import SuspensionParams
-from forcespace.suspension.resistance import resolve_solver
+from forcespace.suspension.resistance import BACKENDS, CholeskySolver, resolve_solver
 from forcespace.suspension.step import Engine, Model, advance, initial_state
 
 LFDEM_SECONDS_PER_STRAIN = {500: 220.0, 2000: 1530.0}
@@ -45,6 +48,28 @@ def _floor(engine: Engine, rhs: np.ndarray) -> float:
     engine.solver.factor(engine.last_data)
     engine.solver.solve(rhs)
     return time.perf_counter() - t0
+
+
+def backend_times(engine: Engine, repeats: int = 20) -> dict[str, float]:
+    """Median ms of one factorization + two solves of the last matrix, per installed back-end."""
+    rhs = np.ones((3 * engine.pattern.n, 2))
+    out = {}
+    for name in BACKENDS:
+        if name == "splu":  # general LU: not a contender
+            continue
+        try:
+            solver = CholeskySolver(engine.pattern, resolve_solver(name))
+        except ParameterError:  # not installed here
+            continue
+        solver.factor(engine.last_data)  # the analysis, outside the timing
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            solver.factor(engine.last_data)
+            solver.solve(rhs)
+            times.append(time.perf_counter() - t0)
+        out[name] = 1e3 * float(np.median(times))
+    return out
 
 
 def bench(n: int, steps: int, warmup_strain: float, solver: str) -> dict:
@@ -76,6 +101,7 @@ def bench(n: int, steps: int, warmup_strain: float, solver: str) -> dict:
         "s_per_strain": step * per_strain,
         "s_per_strain_lfdem_steps": step * LFDEM_STEPS_PER_STRAIN.get(n, per_strain),
         "pairs": int(state.pair_i.shape[0]),
+        "backends": backend_times(engine),
         "contacts": int((state.contact_state != 0).sum()),
     }
 
@@ -158,6 +184,10 @@ def main() -> None:
                 f" at equal steps, {b['s_per_strain'] / ref:.3f} at the transient's dt"
             )
         print(line)
+        times = sorted(b["backends"].items(), key=lambda kv: kv[1])
+        best = times[0][1]
+        listed = ", ".join(f"{k} {v:.2f} ms ({v / best:.1f}x)" for k, v in times)
+        print(f"  back-ends on the last matrix (factorization + 2 solves, median): {listed}")
 
 
 if __name__ == "__main__":

@@ -64,7 +64,7 @@ import math
 import os
 import platform
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +72,7 @@ import numpy as np
 
 from forcespace._version import __version__
 from forcespace.errors import DataFormatError, ParameterError
+from forcespace.params import require_range
 from forcespace.progress import ProgressCallback, report
 
 __all__ = [
@@ -319,13 +320,99 @@ class StageCost:
 
 
 @dataclasses.dataclass(frozen=True)
+class PointTasks:
+    """Expected seconds of one state point's tasks, in the pipeline's dependency order.
+
+    ``simulate`` holds one entry per replica; tile and summarize follow all of them,
+    then correlate, potential (with refine), then mc and freeenergy side by side.
+    ``priority`` is the runner's (:func:`point_priorities`).
+    """
+
+    priority: float
+    simulate: tuple[float, ...]
+    tile: float
+    summarize: float
+    correlate: float
+    potential: float
+    mc: float
+    freeenergy: float
+
+    @property
+    def chain_s(self) -> float:
+        """The longest chain of these tasks [s]."""
+        return (
+            max(self.simulate) + max(self.tile + self.correlate + self.potential
+                                     + max(self.mc, self.freeenergy), self.summarize)
+        )  # fmt: skip
+
+
+def scheduled_wall_s(points: Sequence[PointTasks], cores: int, final_s: float = 0.0) -> float:
+    """Wall time of the study on ``cores`` single-threaded workers [s].
+
+    Greedy list scheduling, as Dask does with the runner's priorities: whenever a
+    worker is free it takes the ready task of highest priority (ties: grid order,
+    then pipeline order); ``final_s`` is the study-wide tail (calibrate, rheology),
+    run after every point's free energy.
+
+    >>> a = PointTasks(2.0, (10.0, 10.0), 1.0, 0.0, 1.0, 0.0, 3.0, 5.0)
+    >>> b = PointTasks(1.0, (4.0,), 1.0, 0.0, 1.0, 0.0, 1.0, 1.0)
+    >>> scheduled_wall_s([a, b], cores=2), scheduled_wall_s([a, b], cores=64)
+    (19.0, 17.0)
+    """
+    import heapq
+
+    require_range("cores", cores, 1, None)
+    duration: list[float] = []
+    rank: list[tuple[float, int]] = []
+    dependents: list[list[int]] = []
+    waiting: list[int] = []
+
+    def add(seconds: float, prio: float, deps: Sequence[int]) -> int:
+        tid = len(duration)
+        duration.append(seconds)
+        rank.append((-prio, tid))
+        dependents.append([])
+        waiting.append(len(deps))
+        for d in deps:
+            dependents[d].append(tid)
+        return tid
+
+    last = []
+    for pt in points:
+        sims = [add(s, pt.priority, ()) for s in pt.simulate]
+        summary = add(pt.summarize, pt.priority, sims)
+        tile = add(pt.tile, pt.priority, sims)
+        corr = add(pt.correlate, pt.priority, (tile,))
+        pot = add(pt.potential, pt.priority, (corr,))
+        add(pt.mc, pt.priority, (pot,))
+        last += [summary, add(pt.freeenergy, pt.priority, (pot,))]
+    add(final_s, 0.0, last)
+    ready = [rank[t] for t in range(len(duration)) if waiting[t] == 0]
+    heapq.heapify(ready)
+    running: list[tuple[float, int]] = []
+    now = 0.0
+    while ready or running:
+        while ready and len(running) < cores:
+            _, tid = heapq.heappop(ready)
+            heapq.heappush(running, (now + duration[tid], tid))
+        now, tid = heapq.heappop(running)
+        for dep in dependents[tid]:
+            waiting[dep] -= 1
+            if waiting[dep] == 0:
+                heapq.heappush(ready, rank[dep])
+    return now
+
+
+@dataclasses.dataclass(frozen=True)
 class CostEstimate:
     """Expected cost of a study per stage, and its total against LF_DEM's reference.
 
-    ``longest_chain_s`` is the longest chain of tasks of one state point (its slowest
-    replica, tiling, correlation, potential, the slower of Monte Carlo and free
-    energy) [s]; ``step_model`` names the steps-per-strain model used; ``notes`` are
-    warnings (grid points outside the measured span, points seen to jam).
+    ``points`` holds every state point's task times (:class:`PointTasks`) and
+    ``final_s`` the study-wide tail; ``longest_chain_s`` is the longest chain of tasks
+    of one state point (its slowest replica, tiling, correlation, potential, the
+    slower of Monte Carlo and free energy) [s]; ``step_model`` names the
+    steps-per-strain model used; ``notes`` are warnings (grid points outside the
+    measured span, points seen to jam).
     """
 
     study: str
@@ -335,15 +422,25 @@ class CostEstimate:
     longest_chain_s: float = 0.0
     step_model: str = ""
     notes: tuple[str, ...] = ()
+    points: tuple[PointTasks, ...] = ()
+    final_s: float = 0.0
 
     @property
     def total_core_hours(self) -> float:
         """All stages [core-hours]."""
         return sum(s.core_hours for s in self.stages)
 
-    def wall_hours(self, cores: int) -> float:
-        """A lower bound of the wall time on ``cores`` cores [h] (module docstring)."""
+    def wall_bound_hours(self, cores: int) -> float:
+        """A lower bound of the wall time on ``cores`` cores [h]: the larger of
+        core-hours / cores and the longest chain."""
         return max(self.total_core_hours / cores, self.longest_chain_s / 3600.0)
+
+    def wall_hours(self, cores: int) -> float:
+        """The wall time on ``cores`` single-threaded workers [h], scheduled as the
+        runner does (:func:`scheduled_wall_s`; the lower bound without task times)."""
+        if not self.points:
+            return self.wall_bound_hours(cores)
+        return scheduled_wall_s(self.points, cores, self.final_s) / 3600.0
 
     def stage(self, name: str) -> StageCost:
         """The cost of stage ``name``."""
@@ -365,7 +462,7 @@ class CostEstimate:
         )
         out.append(
             f"{'total':<11s} {'':>5s} {total:>11.3g}  "
-            f"(wall >= {self.wall_hours(64):.3g} h on one 64-core node, "
+            f"(wall {self.wall_hours(64):.3g} h on one 64-core node, longest tasks first; "
             f"{self.wall_hours(2):.3g} h on 2 cores; longest chain of one point "
             f"{self.longest_chain_s / 3600:.3g} h)"
         )
@@ -385,6 +482,34 @@ def _point_params(study: Any, table: str) -> list[Any]:
     return [study.params_for(table, p) for p in study.grid]
 
 
+def replica_steps(point: Any, p: Any, replicas: int, model: StepModel) -> list[float]:
+    """Expected steps of each replica's simulation at ``point`` (simulate parameters ``p``):
+    its equilibration plus its share of the snapshots, at the model's steps per strain."""
+    from forcespace.study.pipeline import replica_snapshots
+
+    n_step = model.steps_per_strain(point.phi, point.sigma, p.disp_max, p.n_particles)
+    return [
+        (p.equilibration_strain
+         + replica_snapshots(p.n_snapshots, r, replicas) * p.snapshot_strain_interval) * n_step
+        for r in range(replicas)
+    ]  # fmt: skip
+
+
+def point_priorities(study: Any, step_model: StepModel | None = None) -> dict[Any, float]:
+    """Expected steps of one replica of each state point's simulation, its longest task.
+
+    The runner's priorities (:func:`forcespace.study.runner.run_study`): on a cluster the
+    points of the longest chains start first, so the slowest point does not start last.
+    """
+    sims = _point_params(study, "simulate")
+    springs = sims[0].springs if sims else "explicit"
+    model = measured_step_model(springs=springs) if step_model is None else step_model
+    replicas = int(getattr(study, "replicas", 1))
+    return {
+        point: max(replica_steps(point, p, replicas, model)) for point, p in zip(study.grid, sims)
+    }
+
+
 def estimate_study(
     study: Any, rates: StageRates | None = None, step_model: StepModel | None = None
 ) -> CostEstimate:
@@ -393,33 +518,23 @@ def estimate_study(
     ``rates`` default: :func:`load_rates` (measured on first use, then cached);
     ``step_model`` default: :func:`measured_step_model` for the study's contact springs.
     """
-    from forcespace.study.pipeline import replica_snapshots
-
     rates = load_rates() if rates is None else rates
     grid = study.grid
     n_points = len(grid)
     replicas = int(getattr(study, "replicas", 1))
     sims = _point_params(study, "simulate")
     model = measured_step_model(springs=sims[0].springs) if step_model is None else step_model
-    costs: list[StageCost] = []
-    chain = np.zeros(n_points)  # longest chain of tasks per point [s]
+    priority = point_priorities(study, model)
     notes: list[str] = []
 
-    sim_s = 0.0
-    tile_s = 0.0
+    sim_task_s: list[list[float]] = []
+    tile_each: list[float] = []
     n_v: list[float] = []
-    for k, (point, p) in enumerate(zip(grid, sims)):
+    for point, p in zip(grid, sims):
         per_step = rates.simulate_step(p.n_particles)
-        n_step = model.steps_per_strain(point.phi, point.sigma, p.disp_max, p.n_particles)
-        task_s = [
-            (p.equilibration_strain + replica_snapshots(p.n_snapshots, r, replicas)
-             * p.snapshot_strain_interval) * n_step * per_step
-            for r in range(replicas)
-        ]  # fmt: skip
-        sim_s += sum(task_s)
+        sim_task_s.append([n * per_step for n in replica_steps(point, p, replicas, model)])
         frame_s = rates.tile_frame_s * (p.n_particles / rates.n_ref) ** TILE_EXPONENT
-        tile_s += p.n_snapshots * frame_s
-        chain[k] = max(task_s) + p.n_snapshots * frame_s
+        tile_each.append(p.n_snapshots * frame_s)
         n_v.append(N_V_PER_PARTICLE * p.n_particles)
         if not model.covers(point.phi, point.sigma):
             notes.append(f"{point.label}: outside the step model's measured span (extrapolated)")
@@ -434,32 +549,32 @@ def estimate_study(
                 "its late-run count is used as a lower bound"
             )
     frames = sum(p.n_snapshots for p in sims)
-    costs.append(
+    summarize_s = 0.05
+    costs: list[StageCost] = [
         StageCost(
             "simulate",
             n_points * replicas,
-            sim_s,
+            float(sum(map(sum, sim_task_s))),
             f"{sims[0].n_particles} particles, {replicas} replica(s) per point",
-        )
-    )
-    costs.append(StageCost("summarize", n_points, 0.05 * n_points, "averages"))
-    costs.append(StageCost("tile", n_points, tile_s, f"{frames} tilings"))
+        ),
+        StageCost("summarize", n_points, summarize_s * n_points, "averages"),
+        StageCost("tile", n_points, float(sum(tile_each)), f"{frames} tilings"),
+    ]
     pair = [(v / rates.n_v_ref) ** PAIR_EXPONENT for v in n_v]
     corr = [p.n_snapshots * rates.correlate_frame_s * w for p, w in zip(sims, pair)]
-    chain += np.array(corr) + rates.potential_s
     costs.append(
         StageCost("correlate", n_points, sum(corr), f"{frames} frames, N_v ~ {n_v[0]:.0f}")
     )
     costs.append(StageCost("potential", n_points, n_points * rates.potential_s, "inversions"))
-    last = np.zeros(n_points)  # the slower of mc and freeenergy, per point
+    mc_each = np.zeros(n_points)
     if "mc" in study.params:
         mc = study.params_for("mc")
         sweeps = mc.n_sweeps + mc.n_tune_sweeps
         mc_each = np.array([sweeps * rates.mc_sweep_s * w for w in pair])
-        last = np.maximum(last, mc_each)
         costs.append(
             StageCost("mc", n_points, float(mc_each.sum()), f"{sweeps} sweeps at physical N_v")
         )
+    fe_each = np.zeros(n_points)
     if "freeenergy" in study.params:
         fe = study.params_for("freeenergy")
         sweeps = 0
@@ -475,7 +590,6 @@ def estimate_study(
             )
         fe_each = np.array([sweeps * rates.mc_sweep_s * w + evals * rates.energy_eval_s
                             for w in pair])  # fmt: skip
-        last = np.maximum(last, fe_each)
         costs.append(
             StageCost(
                 "freeenergy",
@@ -484,20 +598,35 @@ def estimate_study(
                 f"{sweeps} sweeps + {evals:.3g} N_v-weighted evaluations",
             )
         )
-    costs.append(StageCost("calibrate", 1, 1.0, "reweighting"))
-    costs.append(StageCost("rheology", 1, 2.0, "flow diagram"))
+    calibrate_s, rheology_s = 1.0, 2.0
+    costs.append(StageCost("calibrate", 1, calibrate_s, "reweighting"))
+    costs.append(StageCost("rheology", 1, rheology_s, "flow diagram"))
+    points = tuple(
+        PointTasks(
+            priority=priority[point], simulate=tuple(sim_task_s[k]), tile=tile_each[k],
+            summarize=summarize_s, correlate=corr[k], potential=rates.potential_s,
+            mc=float(mc_each[k]), freeenergy=float(fe_each[k]),
+        )
+        for k, point in enumerate(grid)
+    )  # fmt: skip
+    final_s = calibrate_s + rheology_s
     return CostEstimate(
         study=study.name, stages=tuple(costs), rates=rates,
-        longest_chain_s=float((chain + last).max()) + 3.0, step_model=model.name,
-        notes=tuple(notes),
+        longest_chain_s=max(pt.chain_s for pt in points) + final_s, step_model=model.name,
+        notes=tuple(notes), points=points, final_s=final_s,
     )  # fmt: skip
 
 
 def rates_path() -> Path:
-    """``$XDG_CACHE_HOME/forcespace/rates-<version>-<machine>.json`` (default ``~/.cache``)."""
+    """``$XDG_CACHE_HOME/forcespace/rates-<version>-<machine>-<solver>.json`` (default
+    ``~/.cache``; the solver is the simulator's automatic sparse back-end, so installing
+    another one means measuring again)."""
+    from forcespace.suspension.resistance import resolve_solver
+
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     machine = f"{platform.machine()}-{os.cpu_count()}cpu".replace(" ", "_")
-    return base / "forcespace" / f"rates-{__version__}-{machine}.json"
+    solver = resolve_solver("auto", 2000)
+    return base / "forcespace" / f"rates-{__version__}-{machine}-{solver}.json"
 
 
 def _best_time(func: Callable[[], Any], repeat: int = 2) -> float:

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from forcespace.cli import main
-from forcespace.errors import DataFormatError
+from forcespace.errors import DataFormatError, ParameterError
 from forcespace.estimate import (
     LFDEM_PAPER_CORE_HOURS,
     SIMULATE_EXPONENT,
@@ -180,3 +180,29 @@ def test_replicas_cost_their_equilibration_and_shorten_the_longest_chain() -> No
     assert four.longest_chain_s < 0.35 * one.longest_chain_s
     assert four.wall_hours(64) >= four.total_core_hours / 64
     assert one.wall_hours(64) == pytest.approx(one.longest_chain_s / 3600)
+
+
+def test_scheduled_wall_time_lies_between_its_bounds() -> None:
+    est = estimate_study(_load("paper"), RATES, lfdem_step_model())
+    # one core runs every task in turn; more cores never beat the bound
+    assert est.wall_hours(1) == pytest.approx(est.total_core_hours, rel=1e-9)
+    for cores in (2, 8, 64, 4096):
+        assert est.wall_hours(cores) >= est.wall_bound_hours(cores) * (1 - 1e-12)
+        assert est.wall_hours(cores) <= est.wall_hours(max(1, cores // 2)) * (1 + 1e-12)
+    assert est.wall_hours(4096) == pytest.approx(est.longest_chain_s / 3600)
+
+
+def test_the_longest_chain_first_shortens_the_schedule() -> None:
+    from forcespace.estimate import PointTasks, scheduled_wall_s
+
+    def point(priority: float, sim: float) -> PointTasks:
+        return PointTasks(priority, (sim,), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    # on 2 cores, a long task left for last finishes at 2 + 10; started first, at 10
+    grid_order = [point(0.0, 1.0), point(0.0, 1.0), point(0.0, 1.0), point(0.0, 1.0),
+                  point(0.0, 10.0)]  # fmt: skip
+    longest_first = [dataclasses.replace(p, priority=p.simulate[0]) for p in grid_order]
+    assert scheduled_wall_s(grid_order, cores=2) == pytest.approx(12.0)
+    assert scheduled_wall_s(longest_first, cores=2) == pytest.approx(10.0)
+    with pytest.raises(ParameterError):
+        scheduled_wall_s(grid_order, cores=0)

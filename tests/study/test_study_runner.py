@@ -211,6 +211,22 @@ def test_local_dask_cluster_matches_serial(tmp_path) -> None:
     assert rest.scheduler == "serial" and [r.stage for r in rest.computed] == ["summary"]
 
 
+def test_dask_runs_the_highest_priority_point_first(tmp_path) -> None:
+    pytest.importorskip("distributed")
+    study = make_study()
+    low, mid, high = study.grid[1], study.grid[0], study.grid[2]
+    run = run_study(
+        study, TOY_STAGES, tmp_path, scheduler="local", n_workers=1,
+        priority={low: 1.0, mid: 5.0, high: 100.0},
+    )  # fmt: skip
+    done = {  # when each point's sample result was written (one worker: one at a time)
+        r.point: r.path.stat().st_mtime_ns for r in run.records if r.stage == "sample"
+    }
+    # the first submitted task may start before the rest arrive; after it, priority rules
+    assert done[high] < done[low]
+    assert done[mid] < done[low]
+
+
 def test_state_point_label() -> None:
     assert StatePoint(0.78, 10).label == "phi0.78_sigma10"
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from forcespace.suspension.mkl_pardiso import pardiso_available
 from forcespace.suspension.resistance import (
     CholeskySolver,
     Pattern,
@@ -16,7 +17,11 @@ from forcespace.suspension.step import Engine, advance, pair_terms
 
 from .conftest import make_state
 
-BACKENDS = ["qdldl", "splu"] + (["cholmod"] if cholmod_available() else [])
+BACKENDS = (
+    ["qdldl", "splu"]
+    + (["cholmod"] if cholmod_available() else [])
+    + (["pardiso"] if pardiso_available() else [])
+)
 
 
 def _matrix(state, m):
@@ -78,5 +83,7 @@ def test_backends_solve_to_precision(backend):
 
 
 def test_resolve_solver():
-    assert resolve_solver("auto") in ("cholmod", "qdldl")
+    assert resolve_solver("auto") in ("pardiso", "cholmod", "qdldl")
+    if pardiso_available():  # the fastest back-end wins at every size
+        assert resolve_solver("auto", 200) == resolve_solver("auto", 2000) == "pardiso"
     assert resolve_solver("qdldl") == "qdldl"

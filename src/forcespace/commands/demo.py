@@ -40,6 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo study, build its report, print one line."""
+    from forcespace.estimate import point_priorities
     from forcespace.progress import tqdm_progress
     from forcespace.report import build_report
     from forcespace.studies import study_path
@@ -59,6 +60,7 @@ def run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             progress=progress,
             n_workers=args.workers,
+            priority=point_priorities(study),
         )
     finally:
         if close is not None:

@@ -113,6 +113,11 @@ def run(args: argparse.Namespace) -> int:
     full_pipeline = args.point is None and PIPELINE_MODULE == DEFAULT_PIPELINE_MODULE
     if full_pipeline:
         study_copy = keep_study_file(args.study, root)
+    priority = None
+    if PIPELINE_MODULE == DEFAULT_PIPELINE_MODULE:  # longest chains first (step model)
+        from forcespace.estimate import point_priorities
+
+        priority = point_priorities(study)
     progress, close = (None, None) if args.no_progress else tqdm_progress(study.name)
     try:
         outcome = run_study(
@@ -123,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
             progress=progress,
             n_workers=args.workers,
             point_index=args.point,
+            priority=priority,
         )
     finally:
         if close is not None:

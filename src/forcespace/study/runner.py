@@ -30,7 +30,7 @@ import shutil
 import threading
 import time
 import uuid
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -424,6 +424,7 @@ def run_study(
     progress: ProgressCallback | None = None,
     n_workers: int | None = None,
     point_index: int | None = None,
+    priority: Mapping[StatePoint, float] | None = None,
 ) -> StudyRun:
     """Run every task of ``study`` whose complete result is not yet under ``root``.
 
@@ -436,8 +437,11 @@ def run_study(
     a running task, forwarded from Dask workers as throttled events). ``point_index``
     restricts the run to the per-point tasks of ``study.grid[point_index]`` (one
     array job per state point on a cluster; the study-wide stages then run in a
-    final plain run). Raises
-    whatever a task raises (after cancelling the rest); results already written
+    final plain run). ``priority`` (Dask schedulers): every task of a state point
+    gets its point's number (default 0; study-wide tasks 0), and among the tasks
+    ready to run the highest goes first, so the points with the longest chains
+    can start first (the pipeline's :func:`forcespace.estimate.point_priorities`).
+    Raises whatever a task raises (after cancelling the rest); results already written
     stay valid for the next run.
     """
     by_name = {s.name: s for s in stages}
@@ -474,7 +478,7 @@ def run_study(
             execute_task(task, by_name[task.stage].compute, progress=tally.inner(task))
             tally.finish(task)
     elif pending:
-        _run_dask(pending, by_name, scheduler, tally, n_workers)
+        _run_dask(pending, by_name, scheduler, tally, n_workers, priority or {})
     records = tuple(
         TaskRecord(
             stage=t.stage,
@@ -496,6 +500,7 @@ def _run_dask(
     scheduler: str,
     tally: _Tally,
     n_workers: int | None,
+    priority: Mapping[StatePoint, float],
 ) -> None:
     """Submit the pending tasks to a Dask cluster, upstream futures as dependencies."""
     from distributed import Client, LocalCluster, as_completed
@@ -525,7 +530,14 @@ def _run_dask(
             client.subscribe_topic(topic, lambda event: tally.update(*event[1]))
         futures: dict[str, Any] = {}
         owner: dict[str, Task] = {}
-        for task in pending:
+        rank = {name: k for k, name in enumerate(by_name)}
+
+        def weight(task: Task) -> float:
+            return float(priority.get(task.point, 0.0)) if task.point is not None else 0.0
+
+        # stage by stage (dependency order), each stage's highest priorities first: tasks
+        # that start as they arrive start in priority order too
+        for task in sorted(pending, key=lambda t: (rank[t.stage], -weight(t))):
             deps = [futures[k] for k in task.upstream_keys if k in futures]
             inner = None if tally.progress is None else _WorkerProgress(topic, task.label)
             future = client.submit(
@@ -536,6 +548,7 @@ def _run_dask(
                 progress=inner,
                 key=f"{task.stage}-{task.key}",
                 pure=False,
+                priority=weight(task),
             )
             futures[task.key] = future
             owner[future.key] = task

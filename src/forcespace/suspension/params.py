@@ -23,6 +23,7 @@ import numpy as np
 
 from forcespace.errors import ParameterError
 from forcespace.params import Params, require_choice, require_positive, require_range
+from forcespace.suspension.resistance import BACKENDS
 
 #: LF_DEM reference stiffnesses k_n [F0/a] at sigma/sigma0 = 1, 10, 100 (METHODS.md 00, decision 3).
 KN_REFERENCE_SIGMA = (1.0, 10.0, 100.0)
@@ -84,7 +85,7 @@ class SuspensionParams(Params):
     record_interval: int = 20  # steps between two rows of the rheology time series
     max_overlap: float = 0.03  # largest allowed overlap / a (warning and flag above)
     seed: int = 0  # seed of the initial configuration
-    solver: Literal["auto", "cholmod", "qdldl", "splu"] = "auto"
+    solver: Literal["auto", "pardiso", "cholmod", "qdldl", "splu"] = "auto"
     integrator: Literal["euler", "predictor_corrector"] = "euler"
     # contact springs in the step: "explicit" (LF_DEM's) or "implicit" (linearly implicit:
     # their stiffness k dt enters the resistance matrix, which lifts the stability limit
@@ -120,7 +121,7 @@ class SuspensionParams(Params):
         if self.record_interval < 1:
             raise ParameterError(f"record_interval={self.record_interval} must be >= 1")
         require_positive("max_overlap", self.max_overlap)
-        require_choice("solver", self.solver, ("auto", "cholmod", "qdldl", "splu"))
+        require_choice("solver", self.solver, ("auto", *BACKENDS))
         require_choice("integrator", self.integrator, ("euler", "predictor_corrector"))
         require_choice("springs", self.springs, ("explicit", "implicit"))
         require_positive("checkpoint_interval", self.checkpoint_interval)

@@ -12,8 +12,9 @@ positive semi-definite).
 
 Storage: the LOWER triangle in CSC (CHOLMOD's convention). The pattern holds every
 pair of the Verlet list (entries of inactive pairs are explicit zeros), so it is
-fixed while the list is; the symbolic analysis is done once per list. qdldl gets
-the upper triangle through a fixed permutation of the same data array.
+fixed while the list is; the symbolic analysis is done once per list. PARDISO
+reads the same arrays as the upper triangle in CSR; qdldl gets the upper triangle
+in CSC through a fixed permutation of the same data array.
 """
 
 from __future__ import annotations
@@ -38,20 +39,33 @@ def cholmod_available() -> bool:
 #: (measured: 1.95 vs 2.15 ms at 3N = 1500; 14.8 vs 10.4 ms at 3N = 6000; DEPENDENCIES.md).
 CHOLMOD_MIN_PARTICLES = 1000
 
+#: The back-ends of :class:`CholeskySolver`.
+BACKENDS = ("pardiso", "cholmod", "qdldl", "splu")
+
 
 def resolve_solver(name: str, n_particles: int | None = None) -> str:
     """The back-end to use; checks an explicit choice.
 
-    'auto' is CHOLMOD when scikit-sparse is installed and N >= CHOLMOD_MIN_PARTICLES
-    (or N unknown), else qdldl (always installable).
+    'auto' is oneMKL PARDISO when it is installed (the fastest at every N measured:
+    0.33, 1.06, 5.2 ms per factorization and solve at N = 200, 500, 2000, against
+    qdldl's 0.49, 2.2, 24 and CHOLMOD's 20-33 ms at N = 2000; DEPENDENCIES.md), else
+    CHOLMOD when scikit-sparse is installed and N >= CHOLMOD_MIN_PARTICLES (or N
+    unknown), else qdldl (always installable).
     """
+    from forcespace.suspension.mkl_pardiso import pardiso_available
+
     if name == "auto":
+        if pardiso_available():
+            return "pardiso"
         small = n_particles is not None and n_particles < CHOLMOD_MIN_PARTICLES
         return "cholmod" if cholmod_available() and not small else "qdldl"
     if name == "cholmod" and not cholmod_available():
         raise ParameterError("solver='cholmod' but scikit-sparse is not installed")
-    if name not in ("cholmod", "qdldl", "splu"):
-        raise ParameterError(f"solver={name!r} must be one of 'auto', 'cholmod', 'qdldl', 'splu'")
+    if name == "pardiso" and not pardiso_available():
+        raise ParameterError("solver='pardiso' but oneMKL is not installed (pip install mkl)")
+    if name not in BACKENDS:
+        choices = ", ".join(repr(b) for b in ("auto", *BACKENDS))
+        raise ParameterError(f"solver={name!r} must be one of {choices}")
     return name
 
 
@@ -221,7 +235,13 @@ class CholeskySolver:
         """Numeric factorization of R with entries ``data`` (lower CSC)."""
         pat = self.pattern
         try:
-            if self.backend == "cholmod":
+            if self.backend == "pardiso":
+                from forcespace.suspension.mkl_pardiso import PardisoCholesky
+
+                if self._factor is None:
+                    self._factor = PardisoCholesky(pat.indptr, pat.indices)
+                self._factor.factor(data)
+            elif self.backend == "cholmod":
                 from sksparse.cholmod import CholmodNotPositiveDefiniteError, analyze
 
                 low = pat.lower(data)
@@ -260,6 +280,8 @@ class CholeskySolver:
         """x with R x = b (b of shape (3N,) or (3N, k))."""
         if self._factor is None:
             raise ConvergenceError("solve() before factor()")
+        if self.backend == "pardiso":
+            return self._factor.solve(b)
         if self.backend == "qdldl" and b.ndim == 2:
             return np.column_stack([self._factor.solve(b[:, k]) for k in range(b.shape[1])])
         if self.backend == "cholmod":
