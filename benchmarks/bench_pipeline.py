@@ -68,7 +68,8 @@ def main() -> None:
             f"paper study ({label}), all stages: {total:.1f} core-hours = "
             f"{total / LFDEM_PAPER_CORE_HOURS:.2f} x LF_DEM's {LFDEM_PAPER_CORE_HOURS:g} "
             f"(target < 150 core-hours); simulate {est.stage('simulate').core_hours:.1f}; "
-            f"wall >= {est.wall_hours(64):.1f} h on one 64-core node"
+            f"wall {est.wall_hours(64):.2f} h on one 64-core node (scheduled, longest chains "
+            f"first; target < 3 h)"
         )
 
     tiny = load_study(study_path("tiny"), registry=REGISTRY)

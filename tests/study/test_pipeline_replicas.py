@@ -62,3 +62,18 @@ def test_replicas_record_their_share_and_summaries_pool_them() -> None:
     dt = np.concatenate([d for _, d in rows])
     assert both.shear_rate == pytest.approx(time_weighted_mean(rate, dt, 2)[0], rel=1e-12)
     assert both.max_overlap == max(first.max_overlap, second.max_overlap)
+    # its error is at least the replicas' own scatter (two independent trajectories)
+    means = [np.sum(r * d) / np.sum(d) for r, d in rows]
+    scatter = np.std(means, ddof=1) / np.sqrt(2)
+    batch = time_weighted_mean(rate, dt, 2)[1]
+    assert both.shear_rate_err == pytest.approx(max(batch, scatter), rel=1e-12)
+    # identical replicas do not scatter: only the batch-means error is left
+    assert twice.shear_rate_err == pytest.approx(
+        time_weighted_mean(np.tile(rows[0][0], 2), np.tile(rows[0][1], 2), 2)[1], rel=1e-12
+    )
+    # the batch-means-only choice is kept as a parameter
+    plain = compute_summarize(TaskContext(
+        "summarize", SummaryParams(n_blocks=2, replica_scatter=False), POINT,
+        {"simulate": (first, second)}, seed=0, key="s",
+    ))  # fmt: skip
+    assert plain.shear_rate_err == pytest.approx(batch, rel=1e-12)

@@ -105,6 +105,7 @@ def software_versions() -> dict[str, str]:
         "dask",
         "distributed",
         "matplotlib",
+        "mkl",
         "qdldl",
         "scikit-sparse",
         "freud-analysis",
@@ -113,11 +114,13 @@ def software_versions() -> dict[str, str]:
             out[name] = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
             out[name] = "not installed"
-    try:
-        importlib.import_module("sksparse.cholmod")
-        out["sparse solver"] = "CHOLMOD (scikit-sparse)"
-    except ImportError:
-        out["sparse solver"] = "qdldl" if out["qdldl"] != "not installed" else "scipy splu"
+    from forcespace.suspension.resistance import resolve_solver
+
+    names = {"pardiso": "oneMKL PARDISO", "cholmod": "CHOLMOD (scikit-sparse)", "qdldl": "qdldl"}
+    small, large = resolve_solver("auto", 200), resolve_solver("auto", 2000)
+    out["sparse solver"] = (
+        names[large] if small == large else f"{names[small]} (N < 1000), {names[large]}"
+    )
     return out
 
 

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from types import MappingProxyType
 from typing import ClassVar
 
@@ -82,9 +82,14 @@ class SummaryParams(Params):
 
     n_blocks: int = 10  # batch means for the errors
     strain_min: float | None = None  # start of the average; None: the equilibration strain
+    # errors at least the replica-to-replica standard error (2+ replicas; False: batch
+    # means of the pooled rows only)
+    replica_scatter: bool = True
 
     def validate(self) -> None:
         require_range("n_blocks", self.n_blocks, 2, None)
+        if not isinstance(self.replica_scatter, bool):
+            raise ParameterError(f"replica_scatter={self.replica_scatter!r} must be true or false")
         if self.strain_min is not None:
             require_range("strain_min", self.strain_min, 0.0, None)
 
@@ -271,41 +276,64 @@ def _steady_mask(traj: Result, params: SummaryParams) -> np.ndarray:
     return mask
 
 
+def replica_weighted_mean(
+    values: Sequence[np.ndarray], dt: Sequence[np.ndarray], n_blocks: int, scatter: bool = True
+) -> tuple[float, float]:
+    """Time-weighted mean of several replicas' rows pooled, and its standard error.
+
+    The error is the batch-means one of the pooled rows (:func:`time_weighted_mean`)
+    or, with two replicas or more and ``scatter``, the standard error of the replicas'
+    own means if that is larger: independent trajectories see the slow fluctuations that blocks
+    of one short run miss (at N = 500 two-strain runs scatter about twice their
+    batch-means errors).
+
+    >>> ones, twos = np.ones(4), 2.0 * np.ones(4)
+    >>> replica_weighted_mean([ones, twos], [np.ones(4), np.ones(4)], 2)
+    (1.5, 0.5)
+    """
+    v_all, dt_all = np.concatenate(values), np.concatenate(dt)
+    mean, err = time_weighted_mean(v_all, dt_all, n_blocks)
+    if scatter and len(values) > 1:
+        means = [np.sum(v * w) / np.sum(w) for v, w in zip(values, dt)]
+        err = max(err, float(np.std(means, ddof=1) / math.sqrt(len(means))))
+    return mean, err
+
+
 def compute_summarize(ctx: TaskContext) -> Result:
     """Steady-state averages of the simulation (batch means over the recorded window).
 
     With several replicas, their steady windows are pooled (one after the other, so
-    the batch-means blocks mostly lie within one replica).
+    the batch-means blocks mostly lie within one replica), and the errors are at least
+    the replica-to-replica standard errors (:func:`replica_weighted_mean`).
     """
     trajs = tuple(ctx.upstream["simulate"])
     traj = trajs[0]
     params: SummaryParams = ctx.params  # type: ignore[assignment]
     masks = [_steady_mask(t, params) for t in trajs]
 
-    def pooled(name: str) -> np.ndarray:
-        return np.concatenate([getattr(t.rheology, name)[m] for t, m in zip(trajs, masks)])
+    def per_replica(name: str) -> list[np.ndarray]:
+        return [getattr(t.rheology, name)[m] for t, m in zip(trajs, masks)]
 
     n_rows = sum(int(m.sum()) for m in masks)
     n_blocks = max(2, min(params.n_blocks, n_rows // 2))
-    dt = pooled("dt")
+    dt = per_replica("dt")
 
-    def weighted(values: np.ndarray) -> tuple[float, float]:
-        """Time-weighted mean of pooled ``values`` with a batch-means error."""
-        return time_weighted_mean(values, dt, n_blocks)
+    def weighted(values: list[np.ndarray]) -> tuple[float, float]:
+        """Time-weighted mean of the replicas' ``values`` pooled, with its error."""
+        return replica_weighted_mean(values, dt, n_blocks, params.replica_scatter)
 
-    sxy, sxy_e = weighted(pooled("sigma_xy"))
-    rate, rate_e = weighted(pooled("shear_rate"))
-    press, press_e = weighted(pooled("pressure"))
-    n1, n1_e = weighted(pooled("n1"))
+    sxy, sxy_e = weighted(per_replica("sigma_xy"))
+    rate, rate_e = weighted(per_replica("shear_rate"))
+    press, press_e = weighted(per_replica("pressure"))
+    n1, n1_e = weighted(per_replica("n1"))
     eta = sxy / rate
     eta_e = abs(eta) * math.hypot(sxy_e / sxy, rate_e / rate)
     mu = sxy / press
     mu_e = abs(mu) * math.hypot(sxy_e / sxy, press_e / press)
-    contacts, frictional = pooled("n_contacts"), pooled("n_frictional")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        frac = np.where(contacts > 0, frictional / np.maximum(contacts, 1), 0.0)
+    contacts, frictional = per_replica("n_contacts"), per_replica("n_frictional")
+    frac = [np.where(c > 0, f / np.maximum(c, 1), 0.0) for c, f in zip(contacts, frictional)]
     fr, fr_e = weighted(frac)
-    zc, _ = weighted(2.0 * contacts / traj.params.n_particles)
+    zc, _ = weighted([2.0 * c / traj.params.n_particles for c in contacts])
     point = ctx.point
     return SimulatedRheology(
         phi=float(point.phi) if point else float(traj.params.phi),
@@ -492,7 +520,7 @@ def compute_rheology(ctx: TaskContext) -> Result:
 
 PIPELINE: tuple[Stage, ...] = (
     Stage("simulate", "simulate", (), "replica", compute_simulate),
-    Stage("summarize", "summarize", ("simulate",), "point", compute_summarize),
+    Stage("summarize", "summarize", ("simulate",), "point", compute_summarize, version=2),
     Stage("tile", "tile", ("simulate",), "point", compute_tile),
     Stage("correlate", "correlate", ("tile",), "point", compute_correlate),
     Stage("potential", "potential", ("correlate",), "point", compute_potential),
