@@ -85,3 +85,16 @@ def test_fit_with_frictional_fraction() -> None:
     fit = fit_wyart_cates(phi, sigma, eta, err, frac, np.full(frac.shape, 0.01))
     assert fit.model.sigma_star == pytest.approx(s_star)
     assert abs(fit.model.phi_jmu - WC.phi_jmu) < 5 * fit.errors["phi_jmu"] + 1e-6
+
+
+def test_crossings_refine_with_a_function_and_fall_back_where_it_does_not_bracket() -> None:
+    x = np.linspace(0.0, 2.0, 11)
+    g = x - 1.05
+    refined = crossings(x, g, lambda t: t - 1.05)
+    assert refined == pytest.approx([1.05], abs=1e-12)
+    # the function is NaN at the bracket's end (as a viscosity law at mu = mu_c exactly):
+    # the samples' linear interpolation stands, no exception
+    nan_end = crossings(x, g, lambda t: math.nan if t >= 1.2 - 1e-12 else t - 1.05)
+    assert nan_end == pytest.approx([1.05], abs=1e-12)
+    # a function whose bracket has no sign change (round-off): the same fallback
+    assert crossings(x, g, lambda t: abs(t - 1.05) + 1.0) == pytest.approx([1.05], abs=1e-12)

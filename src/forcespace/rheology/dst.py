@@ -118,7 +118,9 @@ def crossings(x: FloatArray, g: FloatArray, func: object = None) -> FloatArray:
     """Zeros of g(x) sampled on a fine grid: sign changes, refined by brentq if ``func``.
 
     ``func`` (callable x -> g) refines each bracket; otherwise linear interpolation.
-    NaN samples break brackets.
+    NaN samples break brackets. Where ``func`` does not bracket the root itself (not
+    finite at an end, e.g. a viscosity law evaluated at mu = mu_c exactly, or no sign
+    change through round-off) the bracket's linear interpolation is kept.
 
     >>> x = np.linspace(0.1, 3.0, 30)
     >>> np.round(crossings(x, np.sin(x * 2)), 3).tolist()
@@ -136,11 +138,23 @@ def crossings(x: FloatArray, g: FloatArray, func: object = None) -> FloatArray:
         if a == 0.0:
             roots.append(x[k])
         elif a * b < 0:
+            linear = x[k] - a * (x[k + 1] - x[k]) / (b - a)
             if callable(func):
-                roots.append(brentq(lambda t: float(func(t)), x[k], x[k + 1], xtol=1e-12))
+                roots.append(_refined(func, x[k], x[k + 1], linear))
             else:
-                roots.append(x[k] - a * (x[k + 1] - x[k]) / (b - a))
+                roots.append(linear)
     return np.asarray(roots, dtype=float)
+
+
+def _refined(func: object, lo: float, hi: float, fallback: float) -> float:
+    """brentq's root of ``func`` in [lo, hi], or ``fallback`` where func does not bracket it."""
+    f_lo, f_hi = float(func(lo)), float(func(hi))  # type: ignore[operator]
+    if not (np.isfinite(f_lo) and np.isfinite(f_hi) and f_lo * f_hi < 0):
+        return fallback
+    try:
+        return float(brentq(lambda t: float(func(t)), lo, hi, xtol=1e-12))  # type: ignore[operator]
+    except ValueError:  # NaN inside the bracket
+        return fallback
 
 
 def pad_roots(roots: list[FloatArray], width: int) -> FloatArray:
