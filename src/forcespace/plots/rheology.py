@@ -21,6 +21,27 @@ def _axes(ax: Any) -> Any:
     return ax
 
 
+def log_window(reference: Any, fallback: Any, span: float = 30.0) -> tuple[float, float] | None:
+    """Axis limits [min/span, max*span] of the finite positive ``reference`` values (the
+    simulation's), or of ``fallback``'s 5-95 percentiles; None when there are none.
+
+    Keeps a theory curve that diverges at mu* = mu_c (by construction at the point
+    mu_c is taken from) from stretching a log axis over tens of decades.
+
+    >>> log_window([10.0, 100.0], [1.0, 1e30], span=10.0)
+    (1.0, 1000.0)
+    """
+    ref = np.asarray(reference, dtype=float) if reference is not None else np.empty(0)
+    ref = ref[np.isfinite(ref) & (ref > 0)]
+    if ref.size == 0:
+        alt = np.asarray(fallback, dtype=float)
+        alt = alt[np.isfinite(alt) & (alt > 0)]
+        if alt.size == 0:
+            return None
+        ref = np.percentile(alt, [5.0, 95.0])
+    return float(ref.min() / span), float(ref.max() * span)
+
+
 def plot_mu_star(fd: FlowDiagram, ax: Any = None) -> Any:
     """Seed Fig. 4: mu*(sigma) per phi (points with errors, the interpolant as lines)."""
     ax = _axes(ax)
@@ -64,6 +85,9 @@ def plot_viscosity(fd: FlowDiagram, ax: Any = None, simulation: bool = True) -> 
         ax.plot(fd.sigma_fine, ref, "k--", lw=0.8, label=r"$\eta \sim \sigma$")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    window = log_window(fd.eta_sim if simulation else None, fd.eta_fine)
+    if window is not None:  # the theory diverges where mu* reaches mu_c
+        ax.set_ylim(*window)
     ax.set_xlabel(r"$\sigma_{xy}/\sigma_0$")
     ax.set_ylabel(r"$\eta_r$")
     ax.legend(fontsize="small")
@@ -100,6 +124,9 @@ def plot_flow_curves(fd: FlowDiagram, ax: Any = None) -> Any:
             ax.plot(fd.gamma_dot_sim[a], fd.sigma, "o", color=line[0].get_color())
     ax.set_xscale("log")
     ax.set_yscale("log")
+    window = log_window(fd.gamma_dot_sim, fd.gamma_dot_fine)
+    if window is not None:  # the theory's rate falls to zero where mu* reaches mu_c
+        ax.set_xlim(*window)
     ax.set_xlabel(r"$\dot\gamma/\dot\gamma_0$")
     ax.set_ylabel(r"$\sigma_{xy}/\sigma_0$")
     ax.legend(fontsize="small")
