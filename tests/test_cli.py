@@ -137,7 +137,8 @@ def test_run_toy_study(tmp_path, toy_pipeline, capsys) -> None:
     table = capsys.readouterr().out.splitlines()
     assert table[0].split() == ["state", "point", "sample", "square"]
     assert table[1].split() == ["phi0.5_sigma1", "done", "done"]
-    assert table[-2:] == ["study-wide: summary done", "5 of 5 tasks done"]
+    assert table[-3:-1] == ["study-wide: summary done", "5 of 5 tasks done"]
+    assert table[-1].startswith("task time: sample ") and "(2 tasks)" in table[-1]
     # one state point only (as a SLURM array job would), with the progress bar on stderr
     (tmp_path / "out" / "results" / "square").rename(tmp_path / "old_square")
     assert main([*args, "--point", "1"]) == 0

@@ -24,7 +24,7 @@ from toy_study_stages import (
 from forcespace.errors import ConvergenceError, ParameterError
 from forcespace.io.hdf5 import is_complete, load_result
 from forcespace.study.config import StatePoint, study_from_mapping
-from forcespace.study.runner import plan_study, run_study
+from forcespace.study.runner import plan_study, run_study, task_timings
 
 HERE = Path(__file__).parent
 
@@ -84,10 +84,18 @@ def test_serial_run_computes_then_skips(tmp_path) -> None:
     assert summary.provenance.upstream == tuple(run.record("square", p).key for p in study.grid)
     assert '"n":8' in square.provenance.params
 
+    # every computed task's time is a side file, outside the results
+    timings = task_timings(tmp_path)
+    assert sorted(t["key"] for t in timings) == sorted(r.key for r in run.records)
+    assert all(t["wall_s"] >= 0 and t["cpu_s"] >= 0 for t in timings)
+    assert {t["point"] for t in timings if t["stage"] == "sample"} == {p.label for p in study.grid}
+    assert [t["point"] for t in timings if t["stage"] == "summary"] == [None]
+
     again = run_study(study, TOY_STAGES, tmp_path)  # default scheduler: nothing to do -> serial
     assert again.scheduler == "serial"
     assert not again.computed and len(again.skipped) == 7
     assert_same_results(run, again)
+    assert task_timings(tmp_path) == timings  # skipped tasks keep their first timing
 
 
 def test_changed_params_recompute_only_downstream(tmp_path) -> None:

@@ -5,7 +5,8 @@ takes the pipeline from ``forcespace.study.pipeline.PIPELINE`` (a tuple of
 :class:`~forcespace.study.runner.Stage`), runs every task that is not yet done
 under ``--root`` and prints a one-line summary. ``--dry-run`` lists the tasks
 and whether each is done; ``--status`` prints the stages x state points table of
-what is done (also while the study runs elsewhere); ``--point I`` runs only state
+what is done (also while the study runs elsewhere) and the task time recorded so far
+per stage (``<root>/timings/``); ``--point I`` runs only state
 point ``I`` (one SLURM array job per point, docs/cluster.md).
 """
 
@@ -97,9 +98,13 @@ def run(args: argparse.Namespace) -> int:
     study = load_study(args.study, registry=registry)
     root = args.root if args.root is not None else Path.cwd() / study.name
     if args.status:
-        from forcespace.study.status import status_table
+        from forcespace.study.runner import task_timings
+        from forcespace.study.status import status_table, timing_lines
 
-        for line in status_table(plan_study(study, pipeline, root), lambda t: is_complete(t.path)):
+        tasks = plan_study(study, pipeline, root)
+        for line in status_table(tasks, lambda t: is_complete(t.path)):
+            print(line)
+        for line in timing_lines(task_timings(root), {t.key for t in tasks}):
             print(line)
         return 0
     if args.dry_run:

@@ -24,8 +24,11 @@ a point reseeds no other.
 from __future__ import annotations
 
 import dataclasses
+import datetime as _dt
+import json
 import math
 import os
+import platform
 import shutil
 import threading
 import time
@@ -316,6 +319,8 @@ def execute_task(
         replica=task.replica,
         n_replicas=task.n_replicas,
     )
+    start = time.time()
+    cpu = time.process_time()
     result = compute(context)
     if not dataclasses.is_dataclass(result) or isinstance(result, type):
         raise TypeError(f"{task.label}: compute returned {type(result).__name__}, not a Result")
@@ -324,6 +329,7 @@ def execute_task(
         result = dataclasses.replace(result, provenance=provenance)
     save_result(result, task.path)
     shutil.rmtree(context.scratch, ignore_errors=True)
+    _write_timing(task, start, time.time() - start, time.process_time() - cpu)
     return task.key
 
 
@@ -331,6 +337,44 @@ def scratch_path(task: Task) -> Path:
     """The task's private scratch folder, ``<root>/scratch/<stage>/<key>`` (not created)."""
     root = task.path.parents[2]
     return root / "scratch" / task.stage / task.key
+
+
+def timing_path(task: Task) -> Path:
+    """Where a finished task's timing goes: ``<root>/timings/<stage>/<key>.json``."""
+    return task.path.parents[2] / "timings" / task.stage / f"{task.key}.json"
+
+
+def _write_timing(task: Task, start: float, wall_s: float, cpu_s: float) -> None:
+    """Record how long the task took, where (a side file: never part of the result)."""
+    record = {
+        "stage": task.stage,
+        "point": task.point.label if task.point is not None else None,
+        "replica": task.replica,
+        "key": task.key,
+        "started": _dt.datetime.fromtimestamp(start, _dt.UTC).isoformat(timespec="seconds"),
+        "wall_s": round(wall_s, 3),
+        "cpu_s": round(cpu_s, 3),
+        "host": platform.node(),
+    }
+    path = timing_path(task)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(record, indent=1), encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError:  # timings are a convenience: a read-only folder must not fail the task
+        pass
+
+
+def task_timings(root: str | Path) -> list[dict[str, Any]]:
+    """Every recorded task timing under ``root`` (the runner's side files), unordered."""
+    out = []
+    for path in sorted((Path(root) / "timings").glob("*/*.json")):
+        try:
+            out.append(json.loads(path.read_text(encoding="utf-8")))
+        except (OSError, ValueError):  # a file being replaced, or damaged: skip it
+            continue
+    return out
 
 
 class _Tally:

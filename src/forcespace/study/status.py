@@ -25,7 +25,40 @@ from collections.abc import Callable, Sequence
 
 from forcespace.study.runner import Task
 
-__all__ = ["status_table"]
+__all__ = ["status_table", "timing_lines"]
+
+
+def timing_lines(timings: Sequence[dict], keys: set[str] | None = None) -> list[str]:
+    """Recorded task time per stage (the runner's ``timings/`` side files), one line.
+
+    ``keys`` restricts the sum to these tasks (the study's current plan).
+
+    >>> print(timing_lines([{"stage": "simulate", "key": "a", "wall_s": 5400.0},
+    ...                     {"stage": "simulate", "key": "b", "wall_s": 1800.0},
+    ...                     {"stage": "tile", "key": "c", "wall_s": 12.0}])[0])
+    task time: simulate 2 h (2 tasks), tile 12 s (1 task); total 2 core-hours
+    """
+    per_stage: dict[str, list[float]] = {}
+    for t in timings:
+        if keys is not None and t.get("key") not in keys:
+            continue
+        per_stage.setdefault(str(t.get("stage")), []).append(float(t.get("wall_s", 0.0)))
+    if not per_stage:
+        return []
+
+    def span(seconds: float) -> str:
+        if seconds >= 3600:
+            return f"{seconds / 3600:.3g} h"
+        if seconds >= 60:
+            return f"{seconds / 60:.3g} min"
+        return f"{seconds:.3g} s"
+
+    parts = [
+        f"{stage} {span(sum(ts))} ({len(ts)} task{'s' if len(ts) > 1 else ''})"
+        for stage, ts in per_stage.items()
+    ]
+    total = sum(sum(ts) for ts in per_stage.values()) / 3600
+    return [f"task time: {', '.join(parts)}; total {total:.3g} core-hours"]
 
 
 def status_table(tasks: Sequence[Task], is_done: Callable[[Task], bool]) -> list[str]:
