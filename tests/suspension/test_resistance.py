@@ -87,3 +87,19 @@ def test_resolve_solver():
     if pardiso_available():  # the fastest back-end wins at every size
         assert resolve_solver("auto", 200) == resolve_solver("auto", 2000) == "pardiso"
     assert resolve_solver("qdldl") == "qdldl"
+
+
+@pytest.mark.skipif("pardiso" not in BACKENDS, reason="oneMKL absent")
+def test_pardiso_and_qdldl_give_the_same_trajectory() -> None:
+    state, m, _ = make_state(n=40, phi=0.75, seed=5)
+    runs = {}
+    for backend in ("pardiso", "qdldl"):
+        s, eng = state, Engine(m, backend)
+        for _ in range(200):  # contacts form, the Verlet list is rebuilt on the way
+            s = advance(s, eng.evaluate(s), m)
+        runs[backend] = s
+    a, b = runs["pardiso"], runs["qdldl"]
+    assert a.step == b.step and np.array_equal(a.contact_state, b.contact_state)
+    assert (a.contact_state != 0).any()
+    np.testing.assert_allclose(a.positions, b.positions, rtol=0, atol=1e-9)
+    assert a.strain == pytest.approx(b.strain, rel=1e-9)
