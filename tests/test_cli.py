@@ -147,6 +147,28 @@ def test_run_toy_study(tmp_path, toy_pipeline, capsys) -> None:
     assert "sample 1/1 | square 1/1" in captured.err
 
 
+def test_run_with_a_failing_point_finishes_the_rest_and_exits_1(
+    tmp_path, toy_pipeline, monkeypatch, capsys
+) -> None:
+    import toy_study_stages
+
+    monkeypatch.setattr(toy_study_stages, "PIPELINE", toy_study_stages.JAMMING_STAGES)
+    study = tmp_path / "toy.toml"
+    study.write_text("seed = 3\n[grid]\nphi = [0.5]\nsigma = [1, 10]\n[sample]\nn = 4\n")
+    args = ["run", str(study), "--root", str(tmp_path / "out"), "--scheduler", "serial"]
+    assert main([*args, "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "1 task(s) failed, 2 downstream not run" in err and "toy jam at phi0.5_sigma10" in err
+    assert "--status" in err and "--partial" in err
+    assert main([*args, "--status"]) == 0
+    out = capsys.readouterr().out
+    assert "failed: sample[phi0.5_sigma10]: toy jam at phi0.5_sigma10" in out
+    assert "phi0.5_sigma1 " in out and "done" in out
+    # --fail-fast: the first failure is the error (exit 2, one line)
+    assert main([*args, "--no-progress", "--fail-fast"]) == 2
+    assert capsys.readouterr().err.startswith("forcespace: error: toy jam at phi0.5_sigma10")
+
+
 def test_run_bad_study_is_one_line(tmp_path, toy_pipeline, capsys) -> None:
     study = tmp_path / "bad.toml"
     study.write_text("[grid]\nphi = [0.5]\nsigma = [1]\n[sample]\nn = -2\n")

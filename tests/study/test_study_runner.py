@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from toy_study_stages import (
+    JAMMING_STAGES,
     REPLICA_STAGES,
     TOY_REGISTRY,
     TOY_STAGES,
@@ -24,7 +25,13 @@ from toy_study_stages import (
 from forcespace.errors import ConvergenceError, ParameterError
 from forcespace.io.hdf5 import is_complete, load_result
 from forcespace.study.config import StatePoint, study_from_mapping
-from forcespace.study.runner import plan_study, run_study, task_timings
+from forcespace.study.runner import (
+    StudyIncomplete,
+    plan_study,
+    run_study,
+    task_failures,
+    task_timings,
+)
 
 HERE = Path(__file__).parent
 
@@ -136,6 +143,43 @@ def test_failing_task_raises_and_keeps_finished_results(tmp_path) -> None:
     assert not (tmp_path / "results" / "broken").exists() or not list(
         (tmp_path / "results" / "broken").glob("*.h5")
     )
+
+
+@pytest.mark.parametrize("scheduler", ["serial", "local"])
+def test_a_failed_point_does_not_stop_the_others(tmp_path, monkeypatch, scheduler) -> None:
+    if scheduler == "local":
+        pytest.importorskip("distributed")
+    study = make_study()  # points (0.5, 1), (0.5, 10), (0.6, 10): two of them "jam"
+    with pytest.raises(StudyIncomplete, match=r"2 task\(s\) failed, 3 downstream not run") as info:
+        run_study(study, JAMMING_STAGES, tmp_path, scheduler=scheduler, n_workers=2)
+    assert sorted(label for label, _ in info.value.failures) == [
+        "sample[phi0.5_sigma10]",
+        "sample[phi0.6_sigma10]",
+    ]
+    assert sorted(info.value.blocked) == [
+        "square[phi0.5_sigma10]",
+        "square[phi0.6_sigma10]",
+        "summary",
+    ]
+    assert "toy jam at phi0.5_sigma10" in str(info.value)
+    # the healthy point went all the way; the failures are on record
+    assert len(list((tmp_path / "results" / "square").glob("*.h5"))) == 1
+    assert sorted(f["label"] for f in task_failures(tmp_path)) == [
+        "sample[phi0.5_sigma10]",
+        "sample[phi0.6_sigma10]",
+    ]
+    # fixed, the next run computes only what is missing and clears the record
+    monkeypatch.setenv("FORCESPACE_TOY_FIXED", "1")
+    again = run_study(study, JAMMING_STAGES, tmp_path, scheduler=scheduler, n_workers=2)
+    assert len(again.computed) == 5 and len(again.skipped) == 2
+    assert task_failures(tmp_path) == []
+
+
+def test_fail_fast_raises_the_first_failure(tmp_path) -> None:
+    with pytest.raises(ConvergenceError, match=r"toy jam at phi0\.5_sigma10") as info:
+        run_study(make_study(), JAMMING_STAGES, tmp_path, scheduler="serial", keep_going=False)
+    assert not isinstance(info.value, StudyIncomplete)
+    assert not (tmp_path / "results" / "summary").exists()
 
 
 def test_bad_graphs_are_rejected(tmp_path) -> None:

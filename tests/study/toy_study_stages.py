@@ -81,6 +81,16 @@ def compute_fail(ctx: TaskContext) -> ToySample:
     raise ConvergenceError(f"toy failure at {ctx.point.label}")
 
 
+def compute_sample_unless_sigma10(ctx: TaskContext) -> ToySample:
+    """``sample``, except that it fails at sigma = 10 unless FORCESPACE_TOY_FIXED is set
+    (a state point that "jams")."""
+    if ctx.point.sigma == 10 and not os.environ.get("FORCESPACE_TOY_FIXED"):
+        from forcespace.errors import ConvergenceError
+
+        raise ConvergenceError(f"toy jam at {ctx.point.label}")
+    return compute_sample(ctx)
+
+
 def compute_pool(ctx: TaskContext) -> ToySample:
     """A per-point consumer of a replica stage: the replicas' values, concatenated."""
     samples = ctx.upstream["sample"]
@@ -103,6 +113,12 @@ TOY_STAGES = (
     Stage("sample", "sample", (), "point", compute_sample),
     Stage("square", "sample", ("sample",), "point", compute_square),
     Stage("summary", "summary", ("square",), "study", compute_summary),
+)
+
+# the same graph with a sample stage that fails at sigma = 10
+JAMMING_STAGES = (
+    Stage("sample", "sample", (), "point", compute_sample_unless_sigma10),
+    *TOY_STAGES[1:],
 )
 
 REPLICA_STAGES = (

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -60,6 +61,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="print the stages x state points table of finished tasks, compute nothing",
     )
+    parser.add_argument(
+        "--fail-fast",
+        action="store_true",
+        help="stop at the first failed task (default: run every task that does not need it, "
+        "then exit with status 1 naming the failures)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
     parser.add_argument(
         "--no-report",
@@ -92,13 +99,13 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.io.hdf5 import is_complete
     from forcespace.progress import tqdm_progress
     from forcespace.study.config import load_study
-    from forcespace.study.runner import plan_study, run_study
+    from forcespace.study.runner import StudyIncomplete, plan_study, run_study
 
     pipeline, registry = load_pipeline()
     study = load_study(args.study, registry=registry)
     root = args.root if args.root is not None else Path.cwd() / study.name
     if args.status:
-        from forcespace.study.runner import task_timings
+        from forcespace.study.runner import task_failures, task_timings
         from forcespace.study.status import status_table, timing_lines
 
         tasks = plan_study(study, pipeline, root)
@@ -106,6 +113,10 @@ def run(args: argparse.Namespace) -> int:
             print(line)
         for line in timing_lines(task_timings(root), {t.key for t in tasks}):
             print(line)
+        planned = {t.key for t in tasks}
+        for failure in task_failures(root):
+            if failure.get("key") in planned:
+                print(f"failed: {failure['label']}: {failure['message']} ({failure['when']})")
         return 0
     if args.dry_run:
         tasks = plan_study(study, pipeline, root)
@@ -134,7 +145,19 @@ def run(args: argparse.Namespace) -> int:
             n_workers=args.workers,
             point_index=args.point,
             priority=priority,
+            keep_going=not args.fail_fast,
         )
+    except StudyIncomplete as exc:
+        if close is not None:
+            close()
+            close = None
+        print(f"forcespace: {study.name}: {exc}", file=sys.stderr)
+        print(
+            f"forcespace: `forcespace run {args.study} --status` lists the failures; "
+            f"`forcespace report {root} --partial` shows what is there; a rerun retries them",
+            file=sys.stderr,
+        )
+        return 1
     finally:
         if close is not None:
             close()

@@ -39,7 +39,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from forcespace.errors import ParameterError
+from forcespace.errors import ConvergenceError, ParameterError
 from forcespace.io.hdf5 import is_complete, load_result, save_result
 from forcespace.params import Params
 from forcespace.progress import ProgressCallback, report
@@ -330,6 +330,7 @@ def execute_task(
     save_result(result, task.path)
     shutil.rmtree(context.scratch, ignore_errors=True)
     _write_timing(task, start, time.time() - start, time.process_time() - cpu)
+    failure_path(task).unlink(missing_ok=True)
     return task.key
 
 
@@ -337,6 +338,63 @@ def scratch_path(task: Task) -> Path:
     """The task's private scratch folder, ``<root>/scratch/<stage>/<key>`` (not created)."""
     root = task.path.parents[2]
     return root / "scratch" / task.stage / task.key
+
+
+class StudyIncomplete(ConvergenceError):
+    """Some tasks failed; every task that did not need them ran and was saved.
+
+    ``failures`` holds (task label, exception) of each failed task, ``blocked`` the
+    labels of the tasks not run because an upstream task failed. The failures are
+    also written to ``<root>/failures/<stage>/<key>.json`` (removed when the task
+    later succeeds), which ``forcespace run STUDY --status`` lists.
+    """
+
+    def __init__(
+        self, failures: Sequence[tuple[str, BaseException]], blocked: Sequence[str]
+    ) -> None:
+        self.failures = tuple(failures)
+        self.blocked = tuple(blocked)
+        shown = "; ".join(f"{label}: {exc}" for label, exc in self.failures[:3])
+        more = f" (and {len(self.failures) - 3} more)" if len(self.failures) > 3 else ""
+        super().__init__(
+            f"{len(self.failures)} task(s) failed, {len(self.blocked)} downstream not run, "
+            f"every other result saved: {shown}{more}"
+        )
+
+
+def failure_path(task: Task) -> Path:
+    """Where a failed task's cause goes: ``<root>/failures/<stage>/<key>.json``."""
+    return task.path.parents[2] / "failures" / task.stage / f"{task.key}.json"
+
+
+def _write_failure(task: Task, exc: BaseException) -> None:
+    record = {
+        "stage": task.stage,
+        "label": task.label,
+        "key": task.key,
+        "error": type(exc).__name__,
+        "message": str(exc),
+        "when": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    }
+    path = failure_path(task)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(record, indent=1), encoding="utf-8")
+    except OSError:
+        pass
+
+
+def task_failures(root: str | Path) -> list[dict[str, Any]]:
+    """The recorded failures of tasks under ``root`` that have not succeeded since."""
+    out = []
+    for path in sorted((Path(root) / "failures").glob("*/*.json")):
+        try:
+            record = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if not is_complete(Path(root) / "results" / path.parent.name / f"{path.stem}.h5"):
+            out.append(record)
+    return out
 
 
 def timing_path(task: Task) -> Path:
@@ -469,6 +527,7 @@ def run_study(
     n_workers: int | None = None,
     point_index: int | None = None,
     priority: Mapping[StatePoint, float] | None = None,
+    keep_going: bool = True,
 ) -> StudyRun:
     """Run every task of ``study`` whose complete result is not yet under ``root``.
 
@@ -485,8 +544,11 @@ def run_study(
     gets its point's number (default 0; study-wide tasks 0), and among the tasks
     ready to run the highest goes first, so the points with the longest chains
     can start first (the pipeline's :func:`forcespace.estimate.point_priorities`).
-    Raises whatever a task raises (after cancelling the rest); results already written
-    stay valid for the next run.
+    A failed task (e.g. a simulation that shear-jams) does not stop the others:
+    with ``keep_going`` every task that does not need it still runs, and
+    :class:`StudyIncomplete` is raised at the end, naming the failures; without it
+    the first failure is raised at once and the rest cancelled. Results already
+    written stay valid for the next run, which retries what failed.
     """
     by_name = {s.name: s for s in stages}
     tasks = plan_study(study, stages, root)
@@ -517,12 +579,35 @@ def run_study(
     for task in tasks:
         if task.key in done:
             tally.finish(task)
+    failed: dict[str, tuple[str, BaseException]] = {}
+    blocked: list[str] = []
     if pending and scheduler == "serial":
         for task in pending:
-            execute_task(task, by_name[task.stage].compute, progress=tally.inner(task))
+            if any(k in failed or k in blocked for k in task.upstream_keys):
+                blocked.append(task.key)
+                continue
+            try:
+                execute_task(task, by_name[task.stage].compute, progress=tally.inner(task))
+            except Exception as exc:
+                if not keep_going:
+                    raise
+                _write_failure(task, exc)
+                failed[task.key] = (task.label, exc)
+                continue
             tally.finish(task)
     elif pending:
-        _run_dask(pending, by_name, scheduler, tally, n_workers, priority or {})
+        _run_dask(
+            pending, by_name, scheduler, tally, n_workers, priority or {},
+            failed if keep_going else None, blocked,
+        )  # fmt: skip
+    for task in pending:  # dependency order: a dependent Dask failed with its upstream's error
+        if task.key in failed and any(k in failed or k in blocked for k in task.upstream_keys):
+            del failed[task.key]
+            failure_path(task).unlink(missing_ok=True)
+            blocked.append(task.key)
+    if failed:
+        labels = {t.key: t.label for t in pending}
+        raise StudyIncomplete(list(failed.values()), [labels[k] for k in blocked])
     records = tuple(
         TaskRecord(
             stage=t.stage,
@@ -545,8 +630,15 @@ def _run_dask(
     tally: _Tally,
     n_workers: int | None,
     priority: Mapping[StatePoint, float],
+    failed: dict[str, tuple[str, BaseException]] | None = None,
+    blocked: list[str] | None = None,
 ) -> None:
-    """Submit the pending tasks to a Dask cluster, upstream futures as dependencies."""
+    """Submit the pending tasks to a Dask cluster, upstream futures as dependencies.
+
+    With ``failed`` (a dict to fill) a failed task is recorded there and its
+    dependents in ``blocked`` (Dask fails them with the same error) instead of
+    raising at once.
+    """
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -598,8 +690,18 @@ def _run_dask(
             owner[future.key] = task
         try:
             for future in as_completed(list(futures.values())):
-                future.result()  # re-raises the task's exception here
-                tally.finish(owner[future.key])
+                task = owner[future.key]
+                if failed is None or future.status != "error":
+                    future.result()  # re-raises the task's exception here
+                    tally.finish(task)
+                elif blocked is not None and any(
+                    k in failed or k in blocked for k in task.upstream_keys
+                ):
+                    blocked.append(task.key)
+                else:
+                    exc = future.exception()
+                    _write_failure(task, exc)
+                    failed[task.key] = (task.label, exc)
         except BaseException:
             client.cancel(list(futures.values()))
             raise
