@@ -21,11 +21,15 @@ cache folder, keyed by the machine and forcespace's version), for one core:
   the strain of a point is ``replicas * equilibration_strain + n_snapshots *
   snapshot_strain_interval`` (each replica equilibrates on its own);
 * ``tile``: seconds per tiling of an ``n_ref``-particle snapshot, ~ N^1.1;
-* ``correlate``: seconds per frame of ``n_v_ref`` vertices, ~ N_v^2 (the tiling box
-  is fixed by sigma_box, so the pairs within the window grow as N_v^2);
+* ``correlate``: seconds per frame of ``n_v_ref`` = 300 vertices and of ``n_v_large``
+  (the paper's physical N_v, about 2900), interpolated as a power of N_v between
+  the two (without the large-N_v rate: ~ N_v^2, the pairs within the fixed
+  sigma_box window; measured: about N_v^0.75, per-frame overheads dominate);
 * ``potential``: seconds per inversion (independent of N);
-* ``mc`` and the NVT/NPT parts of ``freeenergy``: seconds per sweep of ``n_v_ref``
-  vertices with the paper's cut-off (h_CO = 10), ~ N_v^2;
+* ``mc`` and the NVT/NPT parts of ``freeenergy``: seconds per sweep with the
+  paper's cut-off (h_CO = 10), timed at ``n_v_ref`` and ``n_v_large`` and
+  interpolated likewise (without the large-N_v rate ~ N_v^2; measured: about
+  N_v^1.5);
 * the ``paper`` free-energy estimator: seconds per total-energy evaluation of a
   uniform configuration of ``energy_eval_n_v`` = 1024 vertices (batched), ~ N_v^2, times
   len(mu_grid) * sum_k n_mc[k] (N_v[k]/energy_eval_n_v)^2.
@@ -276,6 +280,10 @@ class StageRates:
     energy_eval_n_v: int = 300  # N_v of the uniform configurations behind energy_eval_s
     simulate_step_large_s: float | None = None  # seconds per step at n_large particles
     n_large: int = 2000
+    # the same at the physical N_v of n_large particles (N_V_PER_PARTICLE n_large)
+    correlate_frame_large_s: float | None = None
+    mc_sweep_large_s: float | None = None
+    n_v_large: int = 2900
     machine: str = ""
     forcespace_version: str = __version__
     measured: str = ""
@@ -289,6 +297,23 @@ class StageRates:
                 self.n_large / self.n_ref
             )
         return self.simulate_step_s * (n_particles / self.n_ref) ** exponent
+
+    def _vertex_scaled(self, small: float, large: float | None, n_v: float) -> float:
+        """``small`` (at n_v_ref) scaled to ``n_v``: the power law through the rate at
+        n_v_large where measured, else N_v^PAIR_EXPONENT."""
+        if large is None or self.n_v_large == self.n_v_ref:
+            exponent = PAIR_EXPONENT
+        else:
+            exponent = math.log(large / small) / math.log(self.n_v_large / self.n_v_ref)
+        return small * (n_v / self.n_v_ref) ** exponent
+
+    def correlate_frame(self, n_v: float) -> float:
+        """Seconds per g2 frame of ``n_v`` vertices."""
+        return self._vertex_scaled(self.correlate_frame_s, self.correlate_frame_large_s, n_v)
+
+    def mc_sweep(self, n_v: float) -> float:
+        """Seconds per Monte Carlo sweep of ``n_v`` vertices."""
+        return self._vertex_scaled(self.mc_sweep_s, self.mc_sweep_large_s, n_v)
 
     def to_json(self) -> str:
         """JSON text of the rates."""
@@ -560,8 +585,7 @@ def estimate_study(
         StageCost("summarize", n_points, summarize_s * n_points, "averages"),
         StageCost("tile", n_points, float(sum(tile_each)), f"{frames} tilings"),
     ]
-    pair = [(v / rates.n_v_ref) ** PAIR_EXPONENT for v in n_v]
-    corr = [p.n_snapshots * rates.correlate_frame_s * w for p, w in zip(sims, pair)]
+    corr = [p.n_snapshots * rates.correlate_frame(v) for p, v in zip(sims, n_v)]
     costs.append(
         StageCost("correlate", n_points, sum(corr), f"{frames} frames, N_v ~ {n_v[0]:.0f}")
     )
@@ -570,7 +594,7 @@ def estimate_study(
     if "mc" in study.params:
         mc = study.params_for("mc")
         sweeps = mc.n_sweeps + mc.n_tune_sweeps
-        mc_each = np.array([sweeps * rates.mc_sweep_s * w for w in pair])
+        mc_each = np.array([sweeps * rates.mc_sweep(v) for v in n_v])
         costs.append(
             StageCost("mc", n_points, float(mc_each.sum()), f"{sweeps} sweeps at physical N_v")
         )
@@ -588,8 +612,8 @@ def estimate_study(
                 m * (v / rates.energy_eval_n_v) ** PAIR_EXPONENT
                 for v, m in zip(fe.paper_n_v, fe.paper_n_mc)
             )
-        fe_each = np.array([sweeps * rates.mc_sweep_s * w + evals * rates.energy_eval_s
-                            for w in pair])  # fmt: skip
+        fe_each = np.array([sweeps * rates.mc_sweep(v) + evals * rates.energy_eval_s
+                            for v in n_v])  # fmt: skip
         costs.append(
             StageCost(
                 "freeenergy",
@@ -677,6 +701,11 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     corr = pair_correlation(frames[:1], cp)
     corr_s = _best_time(lambda: pair_correlation(frames, cp)) / len(frames)
 
+    n_v_large = round(N_V_PER_PARTICLE * 2000)  # the paper's physical N_v
+    big = [_Frame(rng.random((n_v_large, 2)) @ lattice.T, lattice) for _ in range(2)]
+    pair_correlation(big[:1], cp)
+    corr_large_s = _best_time(lambda: pair_correlation(big, cp)) / len(big)
+
     report(progress, 3, 5, "potential")
     pot_s = _best_time(lambda: effective_potential(corr, PotentialParams()))
 
@@ -687,6 +716,8 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     )
     monte_carlo(potential, mp.replace(n_sweeps=2))
     sweep_s = _best_time(lambda: monte_carlo(potential, mp)) / mp.n_sweeps
+    mp_large = mp.replace(n_vertices=n_v_large, n_sweeps=4, record_every=2)
+    sweep_large_s = _best_time(lambda: monte_carlo(potential, mp_large)) / mp_large.n_sweeps
     # the seed's estimator evaluates batches of uniform configurations (total_energies);
     # timed at its largest size, where the pair sums dominate the per-batch overhead
     batch = rng.random((20, PAPER_EVAL_N_V, 2))
@@ -703,6 +734,9 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
         n_v_ref=n_v_ref,
         potential_s=pot_s,
         mc_sweep_s=sweep_s,
+        correlate_frame_large_s=corr_large_s,
+        mc_sweep_large_s=sweep_large_s,
+        n_v_large=n_v_large,
         energy_eval_s=eval_s,
         energy_eval_n_v=PAPER_EVAL_N_V,
         machine=f"{platform.node()} {platform.machine()} {os.cpu_count()} cpu",

@@ -206,3 +206,19 @@ def test_the_longest_chain_first_shortens_the_schedule() -> None:
     assert scheduled_wall_s(longest_first, cores=2) == pytest.approx(10.0)
     with pytest.raises(ParameterError):
         scheduled_wall_s(grid_order, cores=0)
+
+
+def test_vertex_rates_follow_the_two_measured_sizes() -> None:
+    # without a large-N_v rate: N_v^2 from n_v_ref
+    assert RATES.mc_sweep(3000) == pytest.approx(RATES.mc_sweep_s * 100.0)
+    timed = dataclasses.replace(
+        RATES, n_v_large=3000, mc_sweep_large_s=RATES.mc_sweep_s * 10.0**1.5,
+        correlate_frame_large_s=RATES.correlate_frame_s * 10.0**0.75,
+    )  # fmt: skip
+    assert timed.mc_sweep(3000) == pytest.approx(RATES.mc_sweep_s * 10.0**1.5)
+    assert timed.mc_sweep(1000) == pytest.approx(RATES.mc_sweep_s * (1000 / 300) ** 1.5)
+    assert timed.correlate_frame(3000) == pytest.approx(RATES.correlate_frame_s * 10.0**0.75)
+    paper = _load("paper")
+    slow, fast = estimate_study(paper, RATES), estimate_study(paper, timed)
+    assert fast.stage("mc").core_hours < slow.stage("mc").core_hours
+    assert fast.stage("simulate").core_hours == pytest.approx(slow.stage("simulate").core_hours)
