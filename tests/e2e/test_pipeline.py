@@ -173,3 +173,22 @@ def test_report_renders_in_headless_chromium(tiny_root: Path, tmp_path: Path) ->
     image = mpimg.imread(shot)
     assert image.shape[0] >= 1000 and image.shape[1] >= 1000
     assert float(np.ptp(image[..., :3])) > 0.5  # text and figures, not a blank page
+
+
+def test_a_dropped_point_reruns_only_the_study_wide_stages(study_copy: Path) -> None:
+    """docs/studies.md, "Points that shear-jam": drop the corner, move mu_c, rerun."""
+    from forcespace.study.config import load_study
+    from forcespace.study.pipeline import REGISTRY
+
+    text = (study_copy / "study.toml").read_text(encoding="utf-8")
+    text = text.replace("phi = [0.76, 0.8]\nsigma = [10, 100]",
+                        "points = [[0.76, 10], [0.76, 100], [0.8, 10]]")  # fmt: skip
+    text = text.replace("[rheology]\n", "[rheology]\nmu_c_phi = 0.8\nmu_c_sigma = 10\n")
+    assert "points = " in text and "mu_c_sigma = 10" in text
+    (study_copy / "dropped.toml").write_text(text, encoding="utf-8")
+    study = load_study(study_copy / "dropped.toml", registry=REGISTRY)
+    outcome = run_study(study, PIPELINE, study_copy, scheduler="serial")
+    assert sorted(r.stage for r in outcome.computed) == ["calibrate", "rheology"]
+    flow = load_result(outcome.record("rheology").path)
+    assert flow.mu_star.shape == (2, 2)
+    assert np.isnan(flow.mu_star[1, 1]) and np.isfinite(flow.mu_star[0]).all()

@@ -480,15 +480,18 @@ def compute_calibrate(ctx: TaskContext) -> Result:
 
 
 def grid_axes(phi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(phi axis, sigma axis, index (P,) -> flat position) of a full product grid."""
+    """(phi axis, sigma axis, index (P,) -> flat position) of the points in the product
+    of their phi and sigma values; cells without a point stay NaN downstream (a grid
+    with a point dropped, e.g. one that shear-jams).
+
+    >>> grid_axes(np.array([0.76, 0.76, 0.8]), np.array([10.0, 100.0, 10.0]))[2].tolist()
+    [0, 1, 2]
+    """
     phis = np.unique(phi)
     sigmas = np.unique(sigma)
-    if phis.size * sigmas.size != phi.size:
-        raise ParameterError(
-            "rheology needs a full phi x sigma product grid "
-            f"({phis.size} x {sigmas.size} != {phi.size} points)"
-        )
     flat = np.searchsorted(phis, phi) * sigmas.size + np.searchsorted(sigmas, sigma)
+    if np.unique(flat).size != flat.size:
+        raise ParameterError("rheology: the grid holds the same (phi, sigma) point twice")
     return phis, sigmas, flat
 
 
