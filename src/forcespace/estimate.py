@@ -196,7 +196,9 @@ def fit_step_model(
         mine = [p for p in table["points"] if p.get("springs", "explicit") == springs]
         points = [p for p in mine if p.get("status") == "steady"]
         jammed = tuple(
-            (float(p["phi"]), float(p["sigma"])) for p in mine if p.get("status") == "jammed"
+            dict.fromkeys(
+                (float(p["phi"]), float(p["sigma"])) for p in mine if p.get("status") == "jammed"
+            )
         )
         slow = [
             p for p in mine if p.get("status") == "out_of_time" and "steps_per_strain_late" in p
@@ -564,7 +566,10 @@ def estimate_study(
         if not model.covers(point.phi, point.sigma):
             notes.append(f"{point.label}: outside the step model's measured span (extrapolated)")
         if (point.phi, point.sigma) in model.jammed:
-            notes.append(f"{point.label}: jammed in the step measurement at N={model.n_particles}")
+            notes.append(
+                f"{point.label}: shear-jammed in the step measurements (its count is "
+                "extrapolated; docs/studies.md, 'Points that shear-jam')"
+            )
         if any(
             math.isclose(b[0], point.phi) and math.isclose(b[1], point.sigma)
             for b in model.lower_bounds

@@ -39,7 +39,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from forcespace.errors import ConvergenceError, ParameterError
+from forcespace.errors import ConvergenceError, DataFormatError, ParameterError
 from forcespace.io.hdf5 import is_complete, load_result, save_result
 from forcespace.params import Params
 from forcespace.progress import ProgressCallback, report
@@ -340,6 +340,12 @@ def scratch_path(task: Task) -> Path:
     return root / "scratch" / task.stage / task.key
 
 
+#: Errors that stop a run at once even with ``keep_going``: a damaged or malformed
+#: input (an upstream result file) or an impossible setting is the study's problem,
+#: not one task's, and the rest would meet it too.
+FATAL_ERRORS: tuple[type[Exception], ...] = (DataFormatError, ParameterError)
+
+
 class StudyIncomplete(ConvergenceError):
     """Some tasks failed; every task that did not need them ran and was saved.
 
@@ -545,7 +551,8 @@ def run_study(
     ready to run the highest goes first, so the points with the longest chains
     can start first (the pipeline's :func:`forcespace.estimate.point_priorities`).
     A failed task (e.g. a simulation that shear-jams) does not stop the others:
-    with ``keep_going`` every task that does not need it still runs, and
+    with ``keep_going`` every task that does not need it still runs (except after
+    :data:`FATAL_ERRORS`: a damaged input or an impossible setting), and
     :class:`StudyIncomplete` is raised at the end, naming the failures; without it
     the first failure is raised at once and the rest cancelled. Results already
     written stay valid for the next run, which retries what failed.
@@ -589,7 +596,7 @@ def run_study(
             try:
                 execute_task(task, by_name[task.stage].compute, progress=tally.inner(task))
             except Exception as exc:
-                if not keep_going:
+                if not keep_going or isinstance(exc, FATAL_ERRORS):
                     raise
                 _write_failure(task, exc)
                 failed[task.key] = (task.label, exc)
@@ -691,7 +698,11 @@ def _run_dask(
         try:
             for future in as_completed(list(futures.values())):
                 task = owner[future.key]
-                if failed is None or future.status != "error":
+                if (
+                    failed is None
+                    or future.status != "error"
+                    or isinstance(future.exception(), FATAL_ERRORS)
+                ):
                     future.result()  # re-raises the task's exception here
                     tally.finish(task)
                 elif blocked is not None and any(
