@@ -109,3 +109,13 @@ def test_report_of_a_folder_without_study_file(
     assert find_study_file(study_copy) == study_copy / "elsewhere.toml"
     shutil.copyfile(study_path("demo"), study_copy / "other.toml")
     _fails(capsys, ["report", str(study_copy)], "2 *.toml files")
+
+
+def test_a_grid_too_small_for_the_flow_diagram_fails_before_any_task(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    study = _study_with(tmp_path, "sigma = [10, 100]", "sigma = [10]")
+    root = tmp_path / "root"
+    _fails(capsys, ["run", str(study), "--root", str(root), "--no-progress"],
+           "two phi and two sigma", "has 2 and 1")  # fmt: skip
+    assert not (root / "results").exists()  # nothing was started

@@ -35,7 +35,7 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -495,6 +495,17 @@ def grid_axes(phi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return phis, sigmas, flat
 
 
+def check_rheology_grid(study: Any) -> None:
+    """The flow diagram needs two phi and two sigma values at least (before any task)."""
+    phis = {p.phi for p in study.grid}
+    sigmas = {p.sigma for p in study.grid}
+    if len(phis) < 2 or len(sigmas) < 2:
+        raise ParameterError(
+            f"grid: the flow diagram (stage rheology) needs at least two phi and two sigma "
+            f"values, the grid has {len(phis)} and {len(sigmas)}"
+        )
+
+
 def compute_rheology(ctx: TaskContext) -> Result:
     """Stage 7: viscosity, DST boundary and flow diagram beside the simulations."""
     from forcespace.rheology.diagram import flow_diagram
@@ -531,7 +542,14 @@ PIPELINE: tuple[Stage, ...] = (
     Stage("mc", "mc", ("refine", "tile"), "point", compute_mc),
     Stage("freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy),
     Stage("calibrate", "calibrate", ("freeenergy", "summarize"), "study", compute_calibrate),
-    Stage("rheology", "rheology", ("calibrate", "summarize"), "study", compute_rheology),
+    Stage(
+        "rheology",
+        "rheology",
+        ("calibrate", "summarize"),
+        "study",
+        compute_rheology,
+        check=check_rheology_grid,
+    ),
 )
 """The whole study, in dependency order."""
 

@@ -94,6 +94,9 @@ class Stage:
     together); ``compute`` a pure function ``TaskContext -> Result``, importable at
     module level (Dask pickles it by reference). ``version`` enters the task key:
     bump it (e.g. with the result's ``SCHEMA_VERSION``) to invalidate cached results.
+    ``check(study)``, if given, runs before any task and raises
+    :class:`~forcespace.errors.ParameterError` for a study this stage cannot serve (a
+    grid too small for a flow diagram), so it fails at once, not hours later.
     """
 
     name: str
@@ -102,6 +105,7 @@ class Stage:
     scope: Scope
     compute: Callable[[TaskContext], Result]
     version: int = 1
+    check: Callable[[Study], None] | None = None  # raises ParameterError before any task runs
 
     def __post_init__(self) -> None:
         if not self.name or "/" in self.name or self.name.startswith("."):
@@ -559,6 +563,9 @@ def run_study(
     """
     by_name = {s.name: s for s in stages}
     tasks = plan_study(study, stages, root)
+    for stage in stages:
+        if stage.check is not None:
+            stage.check(study)
     if point_index is not None:
         if isinstance(point_index, bool) or not isinstance(point_index, int):
             raise ParameterError(f"point_index must be an integer, got {point_index!r}")
