@@ -111,9 +111,9 @@ def run(args: argparse.Namespace) -> int:
         tasks = plan_study(study, pipeline, root)
         for line in status_table(tasks, lambda t: is_complete(t.path)):
             print(line)
-        for line in timing_lines(task_timings(root), {t.key for t in tasks}):
-            print(line)
         planned = {t.key for t in tasks}
+        for line in timing_lines(task_timings(root), planned):
+            print(line)
         for failure in task_failures(root):
             if failure.get("key") in planned:
                 print(f"failed: {failure['label']}: {failure['message']} ({failure['when']})")

@@ -350,6 +350,10 @@ def scratch_path(task: Task) -> Path:
 FATAL_ERRORS: tuple[type[Exception], ...] = (DataFormatError, ParameterError)
 
 
+#: Stands for "not run: an upstream task failed" in the serial runner's error record.
+_UPSTREAM_FAILED = ConvergenceError("an upstream task failed")
+
+
 class StudyIncomplete(ConvergenceError):
     """Some tasks failed; every task that did not need them ran and was saved.
 
@@ -372,49 +376,67 @@ class StudyIncomplete(ConvergenceError):
         )
 
 
+def _side_path(task: Task, folder: str) -> Path:
+    """``<root>/<folder>/<stage>/<key>.json``: a side file of the task, never a result."""
+    return task.path.parents[2] / folder / task.stage / f"{task.key}.json"
+
+
 def failure_path(task: Task) -> Path:
     """Where a failed task's cause goes: ``<root>/failures/<stage>/<key>.json``."""
-    return task.path.parents[2] / "failures" / task.stage / f"{task.key}.json"
+    return _side_path(task, "failures")
+
+
+def timing_path(task: Task) -> Path:
+    """Where a finished task's timing goes: ``<root>/timings/<stage>/<key>.json``."""
+    return _side_path(task, "timings")
+
+
+def _write_side(path: Path, record: dict[str, Any]) -> None:
+    """Write a side file atomically; side files are a convenience, so a read-only
+    folder must not fail the task."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(record, indent=1), encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def _read_side(root: str | Path, folder: str) -> list[tuple[Path, dict[str, Any]]]:
+    """Every side file under ``<root>/<folder>/`` with its record (damaged ones skipped)."""
+    out = []
+    for path in sorted((Path(root) / folder).glob("*/*.json")):
+        try:
+            out.append((path, json.loads(path.read_text(encoding="utf-8"))))
+        except (OSError, ValueError):  # a file being replaced, or damaged: skip it
+            continue
+    return out
 
 
 def _write_failure(task: Task, exc: BaseException) -> None:
-    record = {
+    _write_side(failure_path(task), {
         "stage": task.stage,
         "label": task.label,
         "key": task.key,
         "error": type(exc).__name__,
         "message": str(exc),
         "when": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-    }
-    path = failure_path(task)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(record, indent=1), encoding="utf-8")
-    except OSError:
-        pass
+    })  # fmt: skip
 
 
 def task_failures(root: str | Path) -> list[dict[str, Any]]:
     """The recorded failures of tasks under ``root`` that have not succeeded since."""
-    out = []
-    for path in sorted((Path(root) / "failures").glob("*/*.json")):
-        try:
-            record = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
-        if not is_complete(Path(root) / "results" / path.parent.name / f"{path.stem}.h5"):
-            out.append(record)
-    return out
-
-
-def timing_path(task: Task) -> Path:
-    """Where a finished task's timing goes: ``<root>/timings/<stage>/<key>.json``."""
-    return task.path.parents[2] / "timings" / task.stage / f"{task.key}.json"
+    return [
+        record
+        for path, record in _read_side(root, "failures")
+        if not is_complete(Path(root) / "results" / path.parent.name / f"{path.stem}.h5")
+    ]
 
 
 def _write_timing(task: Task, start: float, wall_s: float, cpu_s: float) -> None:
-    """Record how long the task took, where (a side file: never part of the result)."""
-    record = {
+    """Record how long the task took, and where."""
+    _write_side(timing_path(task), {
         "stage": task.stage,
         "point": task.point.label if task.point is not None else None,
         "replica": task.replica,
@@ -423,26 +445,12 @@ def _write_timing(task: Task, start: float, wall_s: float, cpu_s: float) -> None
         "wall_s": round(wall_s, 3),
         "cpu_s": round(cpu_s, 3),
         "host": platform.node(),
-    }
-    path = timing_path(task)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(record, indent=1), encoding="utf-8")
-        os.replace(tmp, path)
-    except OSError:  # timings are a convenience: a read-only folder must not fail the task
-        pass
+    })  # fmt: skip
 
 
 def task_timings(root: str | Path) -> list[dict[str, Any]]:
     """Every recorded task timing under ``root`` (the runner's side files), unordered."""
-    out = []
-    for path in sorted((Path(root) / "timings").glob("*/*.json")):
-        try:
-            out.append(json.loads(path.read_text(encoding="utf-8")))
-        except (OSError, ValueError):  # a file being replaced, or damaged: skip it
-            continue
-    return out
+    return [record for _, record in _read_side(root, "timings")]
 
 
 class _Tally:
@@ -593,35 +601,38 @@ def run_study(
     for task in tasks:
         if task.key in done:
             tally.finish(task)
-    failed: dict[str, tuple[str, BaseException]] = {}
-    blocked: list[str] = []
+    errors: dict[str, BaseException] = {}  # key -> what the task raised
     if pending and scheduler == "serial":
         for task in pending:
-            if any(k in failed or k in blocked for k in task.upstream_keys):
-                blocked.append(task.key)
+            if any(k in errors for k in task.upstream_keys):
+                errors[task.key] = _UPSTREAM_FAILED  # not run
                 continue
             try:
                 execute_task(task, by_name[task.stage].compute, progress=tally.inner(task))
             except Exception as exc:
                 if not keep_going or isinstance(exc, FATAL_ERRORS):
                     raise
-                _write_failure(task, exc)
-                failed[task.key] = (task.label, exc)
+                errors[task.key] = exc
+                _write_failure(task, exc)  # at once: --status shows it while the rest runs
                 continue
             tally.finish(task)
     elif pending:
         _run_dask(
             pending, by_name, scheduler, tally, n_workers, priority or {},
-            failed if keep_going else None, blocked,
+            errors if keep_going else None,
         )  # fmt: skip
-    for task in pending:  # dependency order: a dependent Dask failed with its upstream's error
-        if task.key in failed and any(k in failed or k in blocked for k in task.upstream_keys):
-            del failed[task.key]
-            failure_path(task).unlink(missing_ok=True)
-            blocked.append(task.key)
-    if failed:
-        labels = {t.key: t.label for t in pending}
-        raise StudyIncomplete(list(failed.values()), [labels[k] for k in blocked])
+    failures: list[tuple[str, BaseException]] = []
+    blocked: list[str] = []
+    for task in pending:
+        if task.key not in errors:
+            continue
+        if any(k in errors for k in task.upstream_keys):  # not run, or failed with its cause
+            failure_path(task).unlink(missing_ok=True)  # Dask may report it before its cause
+            blocked.append(task.label)
+        else:
+            failures.append((task.label, errors[task.key]))
+    if failures:
+        raise StudyIncomplete(failures, blocked)
     records = tuple(
         TaskRecord(
             stage=t.stage,
@@ -644,14 +655,13 @@ def _run_dask(
     tally: _Tally,
     n_workers: int | None,
     priority: Mapping[StatePoint, float],
-    failed: dict[str, tuple[str, BaseException]] | None = None,
-    blocked: list[str] | None = None,
+    errors: dict[str, BaseException] | None = None,
 ) -> None:
     """Submit the pending tasks to a Dask cluster, upstream futures as dependencies.
 
-    With ``failed`` (a dict to fill) a failed task is recorded there and its
-    dependents in ``blocked`` (Dask fails them with the same error) instead of
-    raising at once.
+    With ``errors`` (a dict to fill, key -> exception) a failed task is recorded there
+    instead of raising at once; Dask fails its dependents with the same error, and
+    they are recorded too (:func:`run_study` tells them apart).
     """
     from distributed import Client, LocalCluster, as_completed
 
@@ -683,7 +693,7 @@ def _run_dask(
         rank = {name: k for k, name in enumerate(by_name)}
 
         def weight(task: Task) -> float:
-            return float(priority.get(task.point, 0.0)) if task.point is not None else 0.0
+            return float(priority.get(task.point, 0.0))  # study-wide tasks (point None): 0
 
         # stage by stage (dependency order), each stage's highest priorities first: tasks
         # that start as they arrive start in priority order too
@@ -706,20 +716,16 @@ def _run_dask(
             for future in as_completed(list(futures.values())):
                 task = owner[future.key]
                 if (
-                    failed is None
+                    errors is None
                     or future.status != "error"
                     or isinstance(future.exception(), FATAL_ERRORS)
                 ):
                     future.result()  # re-raises the task's exception here
                     tally.finish(task)
-                elif blocked is not None and any(
-                    k in failed or k in blocked for k in task.upstream_keys
-                ):
-                    blocked.append(task.key)
                 else:
-                    exc = future.exception()
-                    _write_failure(task, exc)
-                    failed[task.key] = (task.label, exc)
+                    errors[task.key] = future.exception()
+                    if not any(k in errors for k in task.upstream_keys):
+                        _write_failure(task, errors[task.key])
         except BaseException:
             client.cancel(list(futures.values()))
             raise
