@@ -102,6 +102,9 @@ LFDEM_PAPER_CORE_HOURS = 310.0
 N_V_PER_PARTICLE = 1.45
 """Physical vertices per particle (LF_DEM frames: 1.33-1.48, METHODS.md 10)."""
 
+#: The paper's N, at which the simulation step and the vertex stages are also timed.
+N_LARGE = 2000
+
 SIMULATE_EXPONENT = 1.2
 PAPER_EVAL_N_V = 1024  # size at which the paper estimator's energy evaluation is timed
 TILE_EXPONENT = 1.1
@@ -267,6 +270,21 @@ def measured_step_model(path: str | Path | None = None, springs: str = "explicit
     )
 
 
+def _power_law(
+    small: float,
+    n_small: float,
+    large: float | None,
+    n_large: float,
+    n: float,
+    exponent: float,
+) -> float:
+    """A rate measured at ``n_small`` scaled to ``n`` by the power law through the one at
+    ``n_large`` where measured, else by ``exponent``."""
+    if large is not None and n_large != n_small:
+        exponent = math.log(large / small) / math.log(n_large / n_small)
+    return small * (n / n_small) ** exponent
+
+
 @dataclasses.dataclass(frozen=True)
 class StageRates:
     """Per-core rates measured on one machine (see the module docstring) [s]."""
@@ -281,7 +299,7 @@ class StageRates:
     energy_eval_s: float
     energy_eval_n_v: int = 300  # N_v of the uniform configurations behind energy_eval_s
     simulate_step_large_s: float | None = None  # seconds per step at n_large particles
-    n_large: int = 2000
+    n_large: int = 2000  # N_LARGE
     # the same at the physical N_v of n_large particles (N_V_PER_PARTICLE n_large)
     correlate_frame_large_s: float | None = None
     mc_sweep_large_s: float | None = None
@@ -292,30 +310,24 @@ class StageRates:
 
     def simulate_step(self, n_particles: int) -> float:
         """Seconds per time step at ``n_particles`` (module docstring)."""
-        if self.simulate_step_large_s is None or self.n_large == self.n_ref:
-            exponent = SIMULATE_EXPONENT
-        else:
-            exponent = math.log(self.simulate_step_large_s / self.simulate_step_s) / math.log(
-                self.n_large / self.n_ref
-            )
-        return self.simulate_step_s * (n_particles / self.n_ref) ** exponent
-
-    def _vertex_scaled(self, small: float, large: float | None, n_v: float) -> float:
-        """``small`` (at n_v_ref) scaled to ``n_v``: the power law through the rate at
-        n_v_large where measured, else N_v^PAIR_EXPONENT."""
-        if large is None or self.n_v_large == self.n_v_ref:
-            exponent = PAIR_EXPONENT
-        else:
-            exponent = math.log(large / small) / math.log(self.n_v_large / self.n_v_ref)
-        return small * (n_v / self.n_v_ref) ** exponent
+        return _power_law(
+            self.simulate_step_s, self.n_ref, self.simulate_step_large_s, self.n_large,
+            n_particles, SIMULATE_EXPONENT,
+        )  # fmt: skip
 
     def correlate_frame(self, n_v: float) -> float:
         """Seconds per g2 frame of ``n_v`` vertices."""
-        return self._vertex_scaled(self.correlate_frame_s, self.correlate_frame_large_s, n_v)
+        return _power_law(
+            self.correlate_frame_s, self.n_v_ref, self.correlate_frame_large_s, self.n_v_large,
+            n_v, PAIR_EXPONENT,
+        )  # fmt: skip
 
     def mc_sweep(self, n_v: float) -> float:
         """Seconds per Monte Carlo sweep of ``n_v`` vertices."""
-        return self._vertex_scaled(self.mc_sweep_s, self.mc_sweep_large_s, n_v)
+        return _power_law(
+            self.mc_sweep_s, self.n_v_ref, self.mc_sweep_large_s, self.n_v_large, n_v,
+            PAIR_EXPONENT,
+        )  # fmt: skip
 
     def to_json(self) -> str:
         """JSON text of the rates."""
@@ -551,15 +563,17 @@ def estimate_study(
     replicas = int(getattr(study, "replicas", 1))
     sims = _point_params(study, "simulate")
     model = measured_step_model(springs=sims[0].springs) if step_model is None else step_model
-    priority = point_priorities(study, model)
     notes: list[str] = []
 
+    priority: list[float] = []  # point_priorities, from the same steps
     sim_task_s: list[list[float]] = []
     tile_each: list[float] = []
     n_v: list[float] = []
     for point, p in zip(grid, sims):
         per_step = rates.simulate_step(p.n_particles)
-        sim_task_s.append([n * per_step for n in replica_steps(point, p, replicas, model)])
+        steps = replica_steps(point, p, replicas, model)
+        priority.append(max(steps))
+        sim_task_s.append([n * per_step for n in steps])
         frame_s = rates.tile_frame_s * (p.n_particles / rates.n_ref) ** TILE_EXPONENT
         tile_each.append(p.n_snapshots * frame_s)
         n_v.append(N_V_PER_PARTICLE * p.n_particles)
@@ -632,7 +646,7 @@ def estimate_study(
     costs.append(StageCost("rheology", 1, rheology_s, "flow diagram"))
     points = tuple(
         PointTasks(
-            priority=priority[point], simulate=tuple(sim_task_s[k]), tile=tile_each[k],
+            priority=priority[k], simulate=tuple(sim_task_s[k]), tile=tile_each[k],
             summarize=summarize_s, correlate=corr[k], potential=rates.potential_s,
             mc=float(mc_each[k]), freeenergy=float(fe_each[k]),
         )
@@ -691,7 +705,7 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     traj = simulate(sp)
     step_s = (time.perf_counter() - start) / max(1, len(traj.rheology.strain))
 
-    large = _large_step_s(2000)
+    large = _large_step_s(N_LARGE)
 
     report(progress, 1, 5, "tile")
     build_tilings(traj.snapshots[:1], TilingParams())
@@ -706,7 +720,7 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     corr = pair_correlation(frames[:1], cp)
     corr_s = _best_time(lambda: pair_correlation(frames, cp)) / len(frames)
 
-    n_v_large = round(N_V_PER_PARTICLE * 2000)  # the paper's physical N_v
+    n_v_large = round(N_V_PER_PARTICLE * N_LARGE)  # the paper's physical N_v
     big = [_Frame(rng.random((n_v_large, 2)) @ lattice.T, lattice) for _ in range(2)]
     pair_correlation(big[:1], cp)
     corr_large_s = _best_time(lambda: pair_correlation(big, cp)) / len(big)
@@ -733,7 +747,7 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
         simulate_step_s=step_s,
         n_ref=n_ref,
         simulate_step_large_s=large,
-        n_large=2000,
+        n_large=N_LARGE,
         tile_frame_s=tile_s,
         correlate_frame_s=corr_s,
         n_v_ref=n_v_ref,
