@@ -42,11 +42,11 @@ LFDEM_SECONDS_PER_STRAIN = {500: 220.0, 2000: 1530.0}
 LFDEM_STEPS_PER_STRAIN = {500: 33_900, 2000: 33_500}
 
 
-def _floor(engine: Engine, rhs: np.ndarray) -> float:
-    """Seconds of one numeric factorization + the two solves of the last step's matrix."""
+def _floor(solver: CholeskySolver, data: np.ndarray, rhs: np.ndarray) -> float:
+    """Seconds of one numeric factorization of ``data`` + the two solves of ``rhs``."""
     t0 = time.perf_counter()
-    engine.solver.factor(engine.last_data)
-    engine.solver.solve(rhs)
+    solver.factor(data)
+    solver.solve(rhs)
     return time.perf_counter() - t0
 
 
@@ -62,12 +62,7 @@ def backend_times(engine: Engine, repeats: int = 20) -> dict[str, float]:
         except ParameterError:  # not installed here
             continue
         solver.factor(engine.last_data)  # the analysis, outside the timing
-        times = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            solver.factor(engine.last_data)
-            solver.solve(rhs)
-            times.append(time.perf_counter() - t0)
+        times = [_floor(solver, engine.last_data, rhs) for _ in range(repeats)]
         out[name] = 1e3 * float(np.median(times))
     return out
 
@@ -87,7 +82,7 @@ def bench(n: int, steps: int, warmup_strain: float, solver: str) -> dict:
         t0 = time.perf_counter()
         state = advance(state, engine.evaluate(state), m)
         step += time.perf_counter() - t0
-        floor += _floor(engine, rhs)
+        floor += _floor(engine.solver, engine.last_data, rhs)
     step /= steps
     floor /= steps
     per_strain = steps / (state.strain - s0)

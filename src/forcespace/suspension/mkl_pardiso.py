@@ -129,9 +129,8 @@ class PardisoCholesky:
         self._iparm[1] = ordering
         self._iparm[26] = 0  # no matrix checker (the pattern is built correct)
         self._iparm[34] = 1  # zero-based indices
-        self._data: np.ndarray | None = None
+        self._data: np.ndarray | None = None  # the values of the current factor, if any
         self._analysed = False
-        self._factored = False
 
     def _call(
         self, phase: int, data: np.ndarray, b: np.ndarray | None = None, nrhs: int = 1
@@ -162,14 +161,13 @@ class PardisoCholesky:
         if not self._analysed:
             self._call(11, data)
             self._analysed = True
-        self._factored = False
+        self._data = None
         self._call(22, data)
         self._data = data  # PARDISO may read the values again in phase 33
-        self._factored = True
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """x with A x = b, for b of shape (n,) or (n, k)."""
-        if not self._factored:
+        if self._data is None:
             raise ConvergenceError("solve() before a successful factor()")
         b = np.asarray(b, dtype=np.float64)
         if b.shape[0] != self.n:
@@ -183,7 +181,7 @@ class PardisoCholesky:
     def release(self) -> None:
         """Free PARDISO's internal memory (also done when the object is collected)."""
         if self._analysed:
-            self._analysed = self._factored = False
+            self._analysed, self._data = False, None
             dummy = np.zeros(1)
             try:
                 self._call(-1, dummy)
