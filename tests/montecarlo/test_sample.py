@@ -17,7 +17,12 @@ from forcespace.montecarlo import (
     mu_of_area,
     total_energy,
 )
+from forcespace.montecarlo.box import tiling_box
+from forcespace.montecarlo.cells import build_grid, cell_offsets
+from forcespace.montecarlo.energy import grid_sums
+from forcespace.montecarlo.sample import box_grid, drift_z
 from forcespace.potential import gaussian_potential, hard_disk_potential, zero_potential
+from forcespace.stats.equilibration import statistical_inefficiency
 
 
 def thinned(x: np.ndarray, every: int) -> np.ndarray:
@@ -37,7 +42,7 @@ def test_ideal_gas_area_follows_the_gamma_law():
     n, f = 10, 6.5e-4
     params = MonteCarloParams(
         n_vertices=n, f_p_star=f, mu_init=0.35, n_sweeps=12_000, n_tune_sweeps=400,
-        box_move_every=1, record_every=1, mu_step=0.05, seed=11,
+        box_move_every=1, box_moves_per_sweep=1, record_every=1, mu_step=0.05, seed=11,
     )  # fmt: skip
     run = monte_carlo(zero_potential(), params)
     assert 0.2 < run.box_acceptance < 0.7
@@ -67,16 +72,16 @@ def test_ideal_gas_mu_mode_at_the_seed_size():
     mu = run.mu
     sd = np.sqrt(np.sum((mu_grid - mean_exact) ** 2 * p) / np.sum(p))
     assert mu.std() == pytest.approx(sd, rel=0.25)
-    n_eff = len(mu) / 10  # generous: tau_int of the tuned box walk is a few moves
-    assert abs(mu.mean() - mean_exact) < 4 * sd / np.sqrt(n_eff)
+    assert run.n_eff_mu > 100  # the box walk decorrelates within a few sweeps
+    assert abs(mu.mean() - mean_exact) < 4 * sd / np.sqrt(run.n_eff_mu)
     assert abs(mu_of_area(1 / f, sigma) - 0.3572) < 5e-5
 
 
 def _two_body_run(potential, f, mu_bounds, seed):
     params = MonteCarloParams(
         n_vertices=2, f_p_star=f, mu_init=0.3, mu_min=mu_bounds[0], mu_max=mu_bounds[1],
-        n_sweeps=40_000, n_tune_sweeps=500, box_move_every=1, record_every=1,
-        vertex_step=5.0, mu_step=0.05, seed=seed,
+        n_sweeps=40_000, n_tune_sweeps=500, box_move_every=1, box_moves_per_sweep=1,
+        record_every=1, vertex_step=5.0, mu_step=0.05, seed=seed,
     )  # fmt: skip
     return monte_carlo(potential, params)
 
@@ -188,3 +193,118 @@ def test_same_area_different_shape_gives_the_same_fluid():
         errors.append(batch_means_error(u))
     z = (means[0] - means[1]) / np.hypot(*errors)
     assert abs(z) < 4.0, (means, errors)
+
+
+def test_ideal_gas_npt_at_n300_samples_the_gamma_law_and_decorrelates_mu():
+    """N = 300 with the default box moves: A ~ Gamma(N + 1, 1/(N f)), n_eff_mu >= 50.
+
+    The old default (one box move every 10 sweeps) gave n_eff_mu ~ 19 in 2000
+    recorded sweeps; the defaults (4 moves every sweep) give tau_mu ~ 1 sweep.
+    """
+    n, f = 300, 6.5e-4
+    params = MonteCarloParams(
+        n_vertices=n, f_p_star=f, mu_init=0.3572, n_sweeps=2000, n_tune_sweeps=200,
+        record_every=1, seed=21,
+    )  # fmt: skip
+    run = monte_carlo(zero_potential(), params)
+    assert run.n_eff_mu >= 50 and run.converged and run.start == "random"
+    assert run.tau_mu == pytest.approx(statistical_inefficiency(run.mu))
+    assert run.n_eff_mu == pytest.approx(run.mu.size / run.tau_mu)
+    # the energy is exactly 0: no fluctuation, no drift, equilibrated from the start
+    assert (run.tau_energy, run.energy_drift, run.equilibration_start) == (1.0, 0.0, 0)
+    law = stats.gamma(a=n + 1, scale=1.0 / (n * f))
+    samples = thinned(run.area, int(np.ceil(run.tau_mu)))
+    assert stats.kstest(samples, law.cdf).pvalue > 1e-3
+    se = law.std() / np.sqrt(run.n_eff_mu)
+    assert abs(run.area.mean() - law.mean()) < 4 * se
+    # power: the same samples reject the law at a 2% different f_p* (at this N a missing
+    # 3 ln(mu/mu') shifts <A> by only 1.5/(N f) ~ 3 se; the N = 10 test above sees it)
+    wrong = stats.gamma(a=n + 1, scale=1.0 / (n * f * 1.02))
+    assert stats.kstest(samples, wrong.cdf).pvalue < 1e-4
+
+
+def test_log_area_box_moves_carry_the_n_plus_1_jacobian():
+    """N = 5, moves uniform in ln A: (N + 1) ln(A'/A) gives Gamma(N + 1), N ln(A'/A) Gamma(N)."""
+    n, f = 5, 6.5e-4
+    params = MonteCarloParams(
+        n_vertices=n, f_p_star=f, mu_init=0.35, mu_min=0.01, mu_max=0.99, n_sweeps=8000,
+        n_tune_sweeps=400, box_moves_per_sweep=1, box_variable="log_area", record_every=1,
+        seed=4,
+    )  # fmt: skip
+    run = monte_carlo(zero_potential(), params)
+    assert 0.2 < run.box_acceptance < 0.7 and run.box_step > 0.3  # tuned in ln A
+    samples = thinned(run.area, int(np.ceil(run.tau_mu)))
+    law = stats.gamma(a=n + 1, scale=1.0 / (n * f))
+    assert stats.kstest(samples, law.cdf).pvalue > 1e-3
+    assert stats.kstest(samples, stats.gamma(a=n, scale=1.0 / (n * f)).cdf).pvalue < 1e-6
+
+
+def test_diagnostics_flag_a_chain_that_has_not_decorrelated():
+    """Tiny untuned box moves from a box far from equilibrium: mu drifts, n_eff_mu ~ 1."""
+    params = MonteCarloParams(
+        n_vertices=300, mu_init=0.5, n_sweeps=400, n_tune_sweeps=0, mu_step=2e-4,
+        record_every=2, seed=2,
+    )  # fmt: skip
+    s0 = np.random.default_rng(0).random((300, 2))
+    run = monte_carlo(zero_potential(), params, initial_s=s0)
+    assert run.start == "given"
+    assert run.mu_drift < -4 and run.n_eff_mu < params.min_n_eff and not run.converged
+    # tuned, the same chain is fine
+    good = monte_carlo(zero_potential(), params.replace(n_tune_sweeps=200), initial_s=s0)
+    assert good.converged and abs(good.mu_drift) < 4
+
+
+def test_nvt_diagnostics_and_their_hdf5_round_trip(tmp_path):
+    v = gaussian_potential(1.0, 1.0, 4.0)
+    params = MonteCarloParams(
+        n_vertices=100, ensemble="nvt", mu_init=0.4, n_sweeps=300, n_tune_sweeps=20,
+        record_every=3, n_saved_frames=0, seed=5,
+    )  # fmt: skip
+    run = monte_carlo(v, params)
+    assert np.isnan(run.tau_mu) and np.isnan(run.n_eff_mu) and np.isnan(run.mu_drift)
+    assert run.tau_energy >= 1.0 and 0 <= run.equilibration_start < run.energy.size
+    assert run.n_eff_energy == pytest.approx(run.energy.size / run.tau_energy)
+    assert run.energy_drift == pytest.approx(drift_z(run.energy))
+    assert run.converged == (run.n_eff_energy >= 20 and abs(run.energy_drift) <= 4)
+    back = MonteCarloRun.load(run.save(tmp_path / "nvt.h5"))
+    for name in ("tau_energy", "n_eff_energy", "energy_drift", "box_step"):
+        assert getattr(back, name) == getattr(run, name)
+    assert np.isnan(back.tau_mu) and np.isnan(back.n_eff_mu)
+    assert type(back.converged) is bool and back.converged == run.converged
+    assert type(back.equilibration_start) is int and back.start == "random"
+    # a file written before these fields existed still loads, with the defaults
+    import h5py
+
+    with h5py.File(tmp_path / "nvt.h5", "a") as handle:
+        for name in ("tau_energy", "converged", "start", "equilibration_start"):
+            del handle.attrs[name]
+    old = MonteCarloRun.load(tmp_path / "nvt.h5")
+    assert np.isnan(old.tau_energy) and not old.converged and old.start == "random"
+    assert old.equilibration_start == -1
+
+
+def test_drift_z_sees_a_trend_not_noise():
+    rng = np.random.default_rng(3)
+    noise = rng.normal(size=600)
+    assert abs(drift_z(noise)) < 3
+    assert drift_z(noise + np.linspace(0.0, 1.5, 600)) > 4
+    assert np.isnan(drift_z(np.ones(5))) and drift_z(np.ones(30)) == 0.0
+
+
+@pytest.mark.parametrize("mu_start", [0.3, 0.3572, 0.45])
+def test_box_grid_gives_the_energy_of_a_fresh_grid(mu_start):
+    """The cells reused by an affine box move give the energy of a freshly built grid."""
+    v = gaussian_potential(0.5, 2.0, 8.0, spacing=0.1)
+    s = np.random.default_rng(7).random((250, 2))
+    grid = build_grid(s, tiling_box(mu_start, 15.0), v.cutoff, 5)
+    for mu in mu_start + np.array([-0.05, -0.004, -1e-4, 0.0, 2e-3, 0.01, 0.1]):
+        moved = box_grid(grid, tiling_box(mu, 15.0), 5)
+        fresh = build_grid(s, tiling_box(mu, 15.0), v.cutoff, 5)
+        np.testing.assert_allclose(moved.heights, s @ tiling_box(mu, 15.0).T, atol=1e-9)
+        assert grid_sums(moved, v)[0] == pytest.approx(grid_sums(fresh, v)[0], rel=1e-11)
+        expected = total_energy(s, mu, 15.0, v)
+        assert grid_sums(moved, v)[0] == pytest.approx(expected, rel=1e-11)
+        np.testing.assert_array_equal(
+            moved.offsets,
+            cell_offsets(moved.reduced, moved.n_a, moved.n_b, moved.k_a, moved.k_b, v.cutoff),
+        )

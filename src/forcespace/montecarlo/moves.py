@@ -7,15 +7,21 @@ every partner and image (:func:`forcespace.montecarlo.cells.local_energy`) and c
 pair-counting factor. A move into an infinite energy (hard disk) is always
 rejected; a move out of one is always accepted.
 
-Box move (NPT, in mu at fixed fractional coordinates s, every ``box_move_every``
-sweeps): mu' = mu + u, u ~ U(-w, w), accepted with probability min{1, exp(Delta)},
+Box move (NPT, affine at fixed fractional coordinates s; ``box_moves_per_sweep``
+moves every ``box_move_every`` sweeps). In mu: mu' = mu + u, u ~ U(-w, w), accepted
+with probability min{1, exp(Delta)},
 
     Delta = -[U(M(mu') s) - U(M(mu) s)] - N f_p* (A' - A) + N ln(A'/A)
             + ln(|dA/dmu|_mu' / |dA/dmu|_mu),     the last term = 3 ln(mu/mu'),
 
 the Jacobian N ln(A'/A) from d^{2N}h = A^N d^{2N}s and 3 ln(mu/mu') from sampling
-in mu with the flat measure dA (METHODS.md 0.4, 5.3). Moves leaving
-(mu_min, mu_max) are rejected.
+in mu with the flat measure dA (METHODS.md 0.4, 5.3). In ln A (``variable =
+"log_area"``): ln A' = ln A + u, and the Jacobian is dA = A d(ln A), so
+
+    Delta = -[U' - U] - N f_p* (A' - A) + (N + 1) ln(A'/A).
+
+Both proposals are symmetric in their variable. Moves leaving (mu_min, mu_max) are
+rejected.
 """
 
 from __future__ import annotations
@@ -104,17 +110,29 @@ def vertex_moves(
 
 def box_move_log_ratio(
     delta_u: float, n: int, f_p_star: float, area_old: float, area_new: float,
-    mu_old: float, mu_new: float,
+    mu_old: float, mu_new: float, variable: str = "mu",
 ) -> float:  # fmt: skip
-    """Delta of the module docstring (the log of the box-move acceptance ratio)."""
+    """Delta of the module docstring (the log of the box-move acceptance ratio).
+
+    ``variable`` is the one the proposal is uniform in: ``"mu"`` or ``"log_area"``.
+
+    >>> a, b = 1000.0, 1100.0  # ideal gas: the two rules differ by ln(A'/A) + 3 ln(mu'/mu)
+    >>> mu_a, mu_b = (1 + a / 225) ** -0.5, (1 + b / 225) ** -0.5
+    >>> d = box_move_log_ratio(0.0, 5, 0.0, a, b, mu_a, mu_b, "log_area") - box_move_log_ratio(
+    ...     0.0, 5, 0.0, a, b, mu_a, mu_b)
+    >>> bool(abs(d - (math.log(b / a) + 3 * math.log(mu_b / mu_a))) < 1e-12)
+    True
+    """
     if not math.isfinite(delta_u):
         return -math.inf if delta_u > 0 or math.isnan(delta_u) else math.inf
-    return (
-        -delta_u
-        - n * f_p_star * (area_new - area_old)
-        + n * math.log(area_new / area_old)
-        + 3.0 * math.log(mu_old / mu_new)
-    )
+    ideal = -n * f_p_star * (area_new - area_old)
+    if variable == "mu":
+        return (
+            -delta_u + ideal + n * math.log(area_new / area_old) + 3.0 * math.log(mu_old / mu_new)
+        )
+    if variable == "log_area":
+        return -delta_u + ideal + (n + 1) * math.log(area_new / area_old)
+    raise ValueError(f"variable={variable!r} must be 'mu' or 'log_area'")
 
 
 def tuned_step(step: float, acceptance: float, target: float, lo: float, hi: float) -> float:

@@ -4,13 +4,40 @@ The seed's ensemble (its Eq. 6, beta = 1):
 
     Z = (1/N!) int dA exp(-N f_p* A) A^N int d^{2N}s exp(-U(M(mu) s)),
 
-sampled with single-vertex Gaussian moves and, in the ``"npt"`` ensemble, affine
-box moves in mu every ``box_move_every`` sweeps (a sweep is N vertex moves), with
-the acceptance rule and Jacobians of :mod:`forcespace.montecarlo.moves`. The
-``"nvt"`` ensemble keeps mu fixed (for the mechanical route of METHODS.md 6.3 B,
-which reads the recorded ``du_dmu``). Step widths are tuned towards
-``target_acceptance`` during the ``n_tune_sweeps`` first sweeps only (nothing is
-recorded then), so that the production chain satisfies detailed balance.
+sampled with single-vertex Gaussian moves and, in the ``"npt"`` ensemble,
+``box_moves_per_sweep`` affine box moves every ``box_move_every`` sweeps (a sweep is
+N vertex moves), uniform in mu or in ln A (``box_variable``), with the acceptance
+rule and Jacobians of :mod:`forcespace.montecarlo.moves`. The ``"nvt"`` ensemble
+keeps mu fixed (for the mechanical route of METHODS.md 6.3 B, which reads the
+recorded ``du_dmu``). Step widths are tuned towards ``target_acceptance`` during
+the ``n_tune_sweeps`` first sweeps only (nothing is recorded then; the box width is
+updated once per ``box_tune_window`` box moves, and moves made while the energy is
+infinite, e.g. from a random start with overlapping hard disks, are not counted),
+so that the production chain satisfies detailed balance.
+
+Box-move defaults: 4 moves every sweep (the old default, the seed's "every tenth
+MC step", was one move every 10 sweeps). Measured at N = 300, sigma = 15,
+f_p* = 6.5e-4, mu_init = 0.3572, 200 tuning and 2000 production sweeps recorded
+every sweep (tau_mu in sweeps; moves per sweep 0.1 / 1 / 2 / 4 / 8):
+
+* ideal gas: tau_mu = 107 / 3.7 / 2.3 / 1.2 / 1.2 (n_eff_mu = 19 at the old default);
+* soft Gaussian V = 0.5 exp(-h^2/8), cut-off 8: tau_mu = 245 / 3.3 / 2.3 / 1.3 / 1.2;
+  at the old default mu was still drifting through production (n_eff_mu = 8, range
+  0.270-0.337 against the equilibrium 0.282 +- 0.005), and the time per sweep grows
+  1 : 1.1 : 1.3 : 1.8 from 1 to 8 moves, so 4 moves give the most independent
+  samples per second. Moves uniform in ln A did as well as moves in mu (tau 1.2).
+
+A box move keeps the cells and recomputes only their geometry (:func:`box_grid`)
+unless the basis or the cell size has drifted too far, and sums each pair once, so
+it costs about half a vertex sweep at N = 300 (less at larger N). Affine box moves
+cannot decorrelate mu when the potential is stiff on the scale of the moves (hard
+disks: any compression makes an overlap); ``converged`` and ``n_eff_mu`` say so.
+
+Every run reports sampling diagnostics (METHODS.md 11.3; :mod:`forcespace.stats`):
+the statistical inefficiencies ``tau_energy``, ``tau_mu`` (g = 1 + 2 sum C(t), in
+recorded samples), ``n_eff_* = n / g``, the detected ``equilibration_start`` of the
+energy, drift z-scores (mean of the last third minus the first, over the standard
+error from each third's own g) and ``converged``.
 
 Random numbers come from ``numpy.random.default_rng(seed)`` only: the same
 parameters give the same run, bit for bit.
@@ -23,18 +50,28 @@ import math
 from typing import ClassVar, Literal
 
 import numpy as np
+from numba import njit
 
 from forcespace.errors import ParameterError
+from forcespace.geometry.box import lagrange_gauss_reduce
 from forcespace.montecarlo.box import box_area, box_derivative_map, mu_of_area, tiling_box
-from forcespace.montecarlo.cells import CellGrid, build_grid, regrow
+from forcespace.montecarlo.cells import (
+    CellGrid,
+    build_grid,
+    half_offsets,
+    pair_energy_sum,
+    regrow,
+)
 from forcespace.montecarlo.energy import grid_sums, pair_factor
 from forcespace.montecarlo.moves import OVERFLOW, box_move_log_ratio, tuned_step, vertex_moves
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
+from forcespace.stats.equilibration import detect_equilibration, statistical_inefficiency
 
 IDEAL_GAS_MU_STAR = mu_of_area(1.0 / 6.5e-4, 15.0)  # 0.3572 (METHODS.md 5.2)
+BOX_VARIABLES = ("mu", "log_area")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,9 +87,12 @@ class MonteCarloParams(Params):
     ensemble: Literal["npt", "nvt"] = "npt"
     n_sweeps: int = 1000  # production sweeps (one sweep = N_v vertex moves)
     n_tune_sweeps: int = 100  # tuning / equilibration sweeps before recording
-    box_move_every: int = 10  # a box move every this many sweeps (NPT)
+    box_move_every: int = 1  # box moves every this many sweeps (NPT)
+    box_moves_per_sweep: int = 4  # box moves each time (NPT; see the module docstring)
+    box_variable: Literal["mu", "log_area"] = "mu"  # the variable a box move is uniform in
+    box_tune_window: int = 20  # box moves per width update during the tuning sweeps
     vertex_step: float = 0.1  # initial Gaussian step per component [force units]
-    mu_step: float = 0.005  # initial box-move half-width in mu
+    mu_step: float = 0.005  # initial box-move half-width in mu (converted for log_area)
     target_acceptance: float = 0.4  # for the step tuning (vertex and box moves)
     mu_min: float = 0.0  # box moves outside (mu_min, mu_max) are rejected
     mu_max: float = 1.0
@@ -60,6 +100,8 @@ class MonteCarloParams(Params):
     record_every: int = 10  # record mu, A, U, dU/dmu every this many sweeps
     n_saved_frames: int = 10  # configurations saved, evenly spaced over production
     cells_per_cutoff: int = 5  # cell-list resolution (cells per cut-off length)
+    min_n_eff: float = 20.0  # effective samples (energy; and mu in NPT) for ``converged``
+    max_drift: float = 4.0  # largest |drift z-score| (first against last third) for ``converged``
     seed: int = 0
 
     def validate(self) -> None:
@@ -73,6 +115,9 @@ class MonteCarloParams(Params):
         require_range("n_sweeps", self.n_sweeps, 1, None)
         require_range("n_tune_sweeps", self.n_tune_sweeps, 0, None)
         require_range("box_move_every", self.box_move_every, 1, None)
+        require_range("box_moves_per_sweep", self.box_moves_per_sweep, 1, None)
+        require_choice("box_variable", self.box_variable, BOX_VARIABLES)
+        require_range("box_tune_window", self.box_tune_window, 1, None)
         require_positive("vertex_step", self.vertex_step)
         require_positive("mu_step", self.mu_step)
         require_range(
@@ -82,6 +127,8 @@ class MonteCarloParams(Params):
         require_range("record_every", self.record_every, 1, None)
         require_range("n_saved_frames", self.n_saved_frames, 0, None)
         require_range("cells_per_cutoff", self.cells_per_cutoff, 1, 8)
+        require_range("min_n_eff", self.min_n_eff, 0.0, None)
+        require_positive("max_drift", self.max_drift)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,10 +146,22 @@ class MonteCarloRun(Result):
     Recorded every ``params.record_every`` production sweeps (``sweep``, (n_rec,)):
     ``mu``, ``area`` = A(mu) [force units^2], ``energy`` U (with the pair-counting
     factor, without N f_p* A), ``du_dmu`` (METHODS.md 6.3 B; recorded in both
-    ensembles). Acceptance rates are over production; ``vertex_step`` and ``mu_step``
-    are the tuned widths used in production. ``heights`` (n_saved, N, 2) and
-    ``lattices`` (n_saved, 2, 2) (columns Gamma_x, Gamma_y) hold saved configurations
-    at ``saved_sweeps``; ``final_s`` (N, 2) and ``final_mu`` the last state.
+    ensembles). Acceptance rates are over production; ``vertex_step`` is the tuned
+    vertex width, ``box_step`` the tuned box half-width in the move's own variable
+    (``params.box_variable``) and ``mu_step`` the same expressed in mu (at
+    ``final_mu``). ``heights`` (n_saved, N, 2) and ``lattices`` (n_saved, 2, 2)
+    (columns Gamma_x, Gamma_y) hold saved configurations at ``saved_sweeps``;
+    ``final_s`` (N, 2) and ``final_mu`` the last state; ``start`` is ``"given"``
+    when ``initial_s`` started the chain, else ``"random"``.
+
+    Sampling diagnostics (module docstring; NaN where undefined, e.g. ``tau_mu`` in
+    NVT or an infinite energy): ``tau_energy``, ``tau_mu`` statistical
+    inefficiencies in recorded samples (a constant mu in NPT, no box move accepted,
+    counts as tau = n); ``n_eff_energy``, ``n_eff_mu`` = n / tau;
+    ``equilibration_start`` the record index where the energy's equilibrated region
+    starts (-1 if undefined); ``energy_drift``, ``mu_drift`` z-scores; ``converged``
+    when the n_eff (energy, and mu in NPT) reach ``params.min_n_eff`` and the drifts
+    stay within ``params.max_drift``.
     """
 
     SCHEMA_VERSION: ClassVar[int] = 1
@@ -122,11 +181,89 @@ class MonteCarloRun(Result):
     saved_sweeps: np.ndarray
     final_s: np.ndarray
     final_mu: float
+    box_step: float = math.nan
+    start: str = "random"
+    tau_energy: float = math.nan
+    tau_mu: float = math.nan
+    n_eff_energy: float = math.nan
+    n_eff_mu: float = math.nan
+    equilibration_start: int = -1
+    energy_drift: float = math.nan
+    mu_drift: float = math.nan
+    converged: bool = False
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     def frames(self) -> list[HeightFrame]:
         """The saved configurations as height frames (for the stage-3 g2 code)."""
         return [HeightFrame(h, m) for h, m in zip(self.heights, self.lattices)]
+
+
+def inefficiency(x: np.ndarray, stuck_if_constant: bool = False) -> float:
+    """Statistical inefficiency g of a recorded series (NaN if too short or not finite).
+
+    A constant series has g = 1 (its mean is exact), or g = n with
+    ``stuck_if_constant`` (a box parameter that never moved carries no information).
+
+    >>> inefficiency(np.zeros(10)), inefficiency(np.zeros(10), stuck_if_constant=True)
+    (1.0, 10.0)
+    """
+    x = np.asarray(x, dtype=float)
+    if x.size < 2 or not np.all(np.isfinite(x)):
+        return math.nan
+    if stuck_if_constant and float(np.ptp(x)) == 0.0:
+        return float(x.size)
+    return statistical_inefficiency(x)
+
+
+def drift_z(x: np.ndarray) -> float:
+    """(mean of the last third - mean of the first third) / its standard error.
+
+    Each third's error is sqrt(g var / n) with its own statistical inefficiency g;
+    0 for a constant series, NaN if a third has fewer than 2 samples or x is not
+    finite.
+
+    >>> x = np.random.default_rng(0).normal(size=300)
+    >>> abs(drift_z(x)) < 3, drift_z(x + np.linspace(0, 2, 300)) > 4, drift_z(np.ones(30))
+    (True, True, 0.0)
+    """
+    x = np.asarray(x, dtype=float)
+    m = x.size // 3
+    if m < 2 or not np.all(np.isfinite(x)):
+        return math.nan
+    first, last = x[:m], x[-m:]
+    var = sum(statistical_inefficiency(p) * float(p.var(ddof=1)) / m for p in (first, last))
+    diff = float(last.mean() - first.mean())
+    if var <= 0.0:
+        return 0.0 if diff == 0.0 else math.copysign(math.inf, diff)
+    return diff / math.sqrt(var)
+
+
+def sampling_diagnostics(
+    energy: np.ndarray, mu: np.ndarray, npt: bool, min_n_eff: float, max_drift: float
+) -> dict[str, float | int | bool]:
+    """The diagnostic fields of :class:`MonteCarloRun` for recorded ``energy`` and ``mu``."""
+    n = int(np.asarray(energy).size)
+    g_e = inefficiency(energy)
+    g_mu = inefficiency(mu, stuck_if_constant=True) if npt else math.nan
+    start = -1
+    if math.isfinite(g_e):
+        start = int(detect_equilibration(energy)[0])
+    e_drift = drift_z(energy)
+    mu_drift = drift_z(mu) if npt else math.nan
+    n_eff_e, n_eff_mu = n / g_e, n / g_mu
+    ok = n_eff_e >= min_n_eff and abs(e_drift) <= max_drift
+    if npt:
+        ok = ok and n_eff_mu >= min_n_eff and abs(mu_drift) <= max_drift
+    return {
+        "tau_energy": g_e,
+        "tau_mu": g_mu,
+        "n_eff_energy": n_eff_e,
+        "n_eff_mu": n_eff_mu,
+        "equilibration_start": start,
+        "energy_drift": e_drift,
+        "mu_drift": mu_drift,
+        "converged": bool(ok),
+    }
 
 
 @dataclasses.dataclass
@@ -163,26 +300,117 @@ def _sweep(
     return accepted
 
 
+def _cell_count(cutoff: float, plane: float, n_vertices: int, per_cutoff: int) -> int:
+    """The cell count :func:`~forcespace.montecarlo.cells.build_grid` picks along one axis."""
+    if cutoff <= 0:
+        return 1
+    n = max(1, math.floor(plane * per_cutoff / cutoff))
+    return min(n, max(1, 2 * math.isqrt(n_vertices) + 1))
+
+
+@njit(cache=True)
+def _cell_offsets(reduced, n_a, n_b, k_a, k_b, cutoff):  # pragma: no cover - compiled
+    """:func:`~forcespace.montecarlo.cells.cell_offsets`, compiled (same set, same order)."""
+    c00, c01 = reduced[0, 0] / n_a, reduced[0, 1] / n_b
+    c10, c11 = reduced[1, 0] / n_a, reduced[1, 1] / n_b
+    out = np.empty(((2 * k_a + 1) * (2 * k_b + 1), 2), dtype=np.int64)
+    corner_a = (-1.0, 1.0, 1.0, -1.0)
+    corner_b = (-1.0, -1.0, 1.0, 1.0)
+    m = 0
+    for da in range(-k_a, k_a + 1):
+        for db in range(-k_b, k_b + 1):
+            keep = abs(da) <= 1 and abs(db) <= 1
+            if not keep:
+                dist = np.inf
+                for k in range(4):
+                    j = (k + 1) % 4
+                    px = c00 * (da + corner_a[k]) + c01 * (db + corner_b[k])
+                    py = c10 * (da + corner_a[k]) + c11 * (db + corner_b[k])
+                    dx = c00 * (da + corner_a[j]) + c01 * (db + corner_b[j]) - px
+                    dy = c10 * (da + corner_a[j]) + c11 * (db + corner_b[j]) - py
+                    dd = dx * dx + dy * dy
+                    lam = 0.0 if dd == 0.0 else min(1.0, max(0.0, -(px * dx + py * dy) / dd))
+                    dist = min(dist, math.hypot(px + lam * dx, py + lam * dy))
+                keep = dist < cutoff
+            if keep:
+                out[m, 0] = da
+                out[m, 1] = db
+                m += 1
+    return out[:m].copy()
+
+
+def box_grid(grid: CellGrid, matrix: np.ndarray, per_cutoff: int) -> CellGrid:
+    """The same fractional configuration in the box ``matrix`` (an affine box move).
+
+    The grid's unimodular matrix U is kept while R = matrix U stays as good a basis as
+    the Lagrange-Gauss reduced one (smallest lattice-plane spacing within 10%; in the
+    seed's family |Gamma_x| = |Gamma_y|, so the reduction hesitates between two
+    equivalent bases at every mu). Then the reduced coordinates t = U^-1 s and the
+    cell contents are unchanged: the cells are kept (while their counts stay within
+    25% of those :func:`~forcespace.montecarlo.cells.build_grid` would choose), only
+    the geometry (reach k_a, k_b and the offsets) is recomputed, and the arrays are
+    shared with ``grid`` (one of the two is discarded after the move). Otherwise the
+    grid is built afresh. Any basis and cell counts give the same pairs.
+    """
+    matrix = np.asarray(matrix, dtype=np.float64)
+    reduced = matrix @ grid.unimodular.astype(np.float64)
+    d_a, d_b = _planes(reduced)
+    best = min(_planes(lagrange_gauss_reduce(matrix)[0]))
+    n = grid.t.shape[0]
+    n_a, n_b = grid.n_a, grid.n_b
+    best_a = _cell_count(grid.cutoff, d_a, n, per_cutoff)
+    best_b = _cell_count(grid.cutoff, d_b, n, per_cutoff)
+    if (
+        min(d_a, d_b) < 0.9 * best
+        or abs(n_a - best_a) > best_a // 4
+        or abs(n_b - best_b) > best_b // 4
+    ):
+        return build_grid(grid.s, matrix, grid.cutoff, per_cutoff, grid.cell_id.shape[1])
+    k_a = math.ceil(grid.cutoff * n_a / d_a) if grid.cutoff > 0 else 0
+    k_b = math.ceil(grid.cutoff * n_b / d_b) if grid.cutoff > 0 else 0
+    return dataclasses.replace(
+        grid, matrix=matrix, reduced=reduced, reduced_inv=np.linalg.inv(reduced), k_a=k_a,
+        k_b=k_b, offsets=_cell_offsets(reduced, n_a, n_b, k_a, k_b, grid.cutoff),
+    )  # fmt: skip
+
+
+def _grid_energy(grid: CellGrid, potential: EffectivePotential) -> float:
+    """Total energy at c = 1, each pair once (half-shell offsets)."""
+    if potential.cutoff <= 0 or grid.t.shape[0] == 0:
+        return 0.0
+    geometry = (grid.reduced, grid.n_a, grid.n_b, half_offsets(grid.offsets))
+    return float(pair_energy_sum(geometry, grid.store(), grid.t, potential.kernel_args()))
+
+
 def _box_move(
     state: _State, potential: EffectivePotential, params: MonteCarloParams,
     rng: np.random.Generator, width: float, factor: float,
 ) -> bool:  # fmt: skip
-    mu_new = state.mu + rng.uniform(-width, width)
+    u = rng.uniform(-width, width)
     log_u = math.log(rng.random() + 1e-300)
+    a_old = box_area(state.mu, params.sigma)
+    if params.box_variable == "mu":
+        mu_new = state.mu + u
+    else:
+        mu_new = 1.0 / math.sqrt(1.0 + a_old * math.exp(u) / params.sigma**2)
     if not params.mu_min < mu_new < params.mu_max:
         return False
-    grid_new = build_grid(
-        state.grid.s, tiling_box(mu_new, params.sigma), potential.cutoff, params.cells_per_cutoff
-    )
-    e_new = factor * grid_sums(grid_new, potential)[0]
-    a_old, a_new = box_area(state.mu, params.sigma), box_area(mu_new, params.sigma)
+    grid_new = box_grid(state.grid, tiling_box(mu_new, params.sigma), params.cells_per_cutoff)
+    e_new = factor * _grid_energy(grid_new, potential)
+    a_new = box_area(mu_new, params.sigma)
     delta = box_move_log_ratio(
-        e_new - state.energy, params.n_vertices, params.f_p_star, a_old, a_new, state.mu, mu_new
-    )
+        e_new - state.energy, params.n_vertices, params.f_p_star, a_old, a_new, state.mu,
+        mu_new, params.box_variable,
+    )  # fmt: skip
     if log_u < delta:
         state.grid, state.mu, state.energy = grid_new, mu_new, e_new
         return True
     return False
+
+
+def _mu_per_box_unit(mu: float, variable: str) -> float:
+    """|d mu / d(box variable)|: 1 for mu, mu (1 - mu^2)/2 for ln A."""
+    return 1.0 if variable == "mu" else 0.5 * mu * (1.0 - mu * mu)
 
 
 def monte_carlo(
@@ -199,8 +427,8 @@ def monte_carlo(
     >>> from forcespace.potential.analytic import zero_potential
     >>> run = monte_carlo(zero_potential(), MonteCarloParams(n_vertices=20, n_sweeps=50,
     ...                   n_tune_sweeps=10, box_move_every=1, record_every=5))
-    >>> run.mu.shape, float(run.energy.max())
-    ((10,), 0.0)
+    >>> run.mu.shape, float(run.energy.max()), run.start, run.tau_energy
+    ((10,), 0.0, 'random', 1.0)
     """
     params = MonteCarloParams() if params is None else params
     rng = np.random.default_rng(params.seed)
@@ -218,7 +446,9 @@ def monte_carlo(
     )
     state = _State(grid, params.mu_init, factor * grid_sums(grid, potential)[0])
     npt = params.ensemble == "npt"
-    step, width = params.vertex_step, params.mu_step
+    step = params.vertex_step
+    width = params.mu_step / _mu_per_box_unit(params.mu_init, params.box_variable)
+    width_max = 0.5 / _mu_per_box_unit(0.5, params.box_variable)  # 0.5 in mu, 2.7 in ln A
     total = params.n_tune_sweeps + params.n_sweeps
     n_rec = params.n_sweeps // params.record_every
     rec = {k: np.zeros(n_rec) for k in ("mu", "area", "energy", "du_dmu")}
@@ -227,7 +457,7 @@ def monte_carlo(
     save_at = set((np.arange(1, n_save + 1) * params.n_sweeps) // max(n_save, 1))
     saved_h, saved_m, saved_sweeps = [], [], []
     acc_v = acc_b = tries_b = 0
-    box_window: list[bool] = []
+    window_acc = window_tries = 0
     k_rec = 0
     for sweep in range(1, total + 1):
         tuning = sweep <= params.n_tune_sweeps
@@ -238,16 +468,19 @@ def monte_carlo(
         else:
             acc_v += accepted
         if npt and sweep % params.box_move_every == 0:
-            ok = _box_move(state, potential, params, rng, width, factor)
-            if tuning:
-                box_window.append(ok)
-                if len(box_window) >= 5:
-                    rate = sum(box_window) / len(box_window)
-                    width = tuned_step(width, rate, params.target_acceptance, 1e-6, 0.5)
-                    box_window.clear()
-            else:
-                acc_b += ok
-                tries_b += 1
+            for _ in range(params.box_moves_per_sweep):
+                finite = math.isfinite(state.energy)
+                ok = _box_move(state, potential, params, rng, width, factor)
+                if not tuning:
+                    acc_b += ok
+                    tries_b += 1
+                elif finite:  # a move from an infinite energy says nothing about the width
+                    window_acc += ok
+                    window_tries += 1
+                    if window_tries >= params.box_tune_window:
+                        rate = window_acc / window_tries
+                        width = tuned_step(width, rate, params.target_acceptance, 1e-6, width_max)
+                        window_acc = window_tries = 0
         if tuning:
             continue
         prod = sweep - params.n_tune_sweeps
@@ -265,6 +498,9 @@ def monte_carlo(
             saved_h.append(state.grid.heights)
             saved_m.append(tiling_box(state.mu, params.sigma))
             saved_sweeps.append(prod)
+    diagnostics = sampling_diagnostics(
+        rec["energy"], rec["mu"], npt, params.min_n_eff, params.max_drift
+    )
     return MonteCarloRun(
         params=params,
         sweep=rec_sweep,
@@ -275,17 +511,24 @@ def monte_carlo(
         vertex_acceptance=acc_v / (n * params.n_sweeps),
         box_acceptance=acc_b / tries_b if tries_b else math.nan,
         vertex_step=float(min(step, 0.5 * min(_plane_distances(state.grid)))),
-        mu_step=float(width),
+        mu_step=float(width * _mu_per_box_unit(state.mu, params.box_variable)),
         heights=np.array(saved_h).reshape(len(saved_h), n, 2),
         lattices=np.array(saved_m).reshape(len(saved_m), 2, 2),
         saved_sweeps=np.array(saved_sweeps, dtype=np.int64),
         final_s=state.grid.s,
         final_mu=float(state.mu),
+        box_step=float(width),
+        start="random" if initial_s is None else "given",
         provenance=Provenance.make("montecarlo", params, seed=params.seed),
+        **diagnostics,  # type: ignore[arg-type]
     )
 
 
-def _plane_distances(grid: CellGrid) -> tuple[float, float]:
-    r = grid.reduced
-    area = float(np.linalg.det(r))
+def _planes(r: np.ndarray) -> tuple[float, float]:
+    """Lattice-plane spacings (d_a, d_b) of the basis ``r`` (columns)."""
+    area = abs(float(np.linalg.det(r)))
     return area / float(np.hypot(*r[:, 1])), area / float(np.hypot(*r[:, 0]))
+
+
+def _plane_distances(grid: CellGrid) -> tuple[float, float]:
+    return _planes(grid.reduced)
