@@ -114,7 +114,7 @@ def _coarse(values: np.ndarray, rebin: int) -> np.ndarray:
     """Sum the last two axes (n, n) over rebin x rebin blocks -> (n/rebin, n/rebin)."""
     n = values.shape[-1]
     m = n // rebin
-    shape = values.shape[:-2] + (m, rebin, m, rebin)
+    shape = (*values.shape[:-2], m, rebin, m, rebin)
     return values[..., : m * rebin, : m * rebin].reshape(shape).sum(axis=(-3, -1))
 
 
@@ -183,9 +183,7 @@ def block_bootstrap_mean(
         raise DataFormatError(f"need at least 2 frames for an error, got {x.shape[0]}")
     size = x.shape[0] // n_blocks
     means = x[x.shape[0] - size * n_blocks :].reshape(n_blocks, size, *x.shape[1:]).mean(axis=1)
-    _, err = bootstrap(
-        lambda b: b.mean(axis=0), means, n_resamples, np.random.default_rng(seed)
-    )
+    _, err = bootstrap(lambda b: b.mean(axis=0), means, n_resamples, np.random.default_rng(seed))
     return x.mean(axis=0), np.asarray(err)
 
 
@@ -238,3 +236,27 @@ def g2_chi2(
         g_data=g_d,
         g_data_err=e_d,
     )
+
+
+def sampled_g2_chi2(
+    run: Any, target: Any, bins: ComparisonBins, n_blocks: int = 10, seed: int = 0
+) -> tuple[G2Chi2, np.ndarray]:
+    """The :class:`G2Chi2` of a Monte Carlo run's saved frames against ``target``.
+
+    The frames (a fixed box: N_v and A of the run) are counted by the stage-3 kernel on
+    the target's own bins; the run's error is the block bootstrap over its frames.
+    Returns the comparison and the fine counts (F, nx, nx) of every frame.
+    """
+    from forcespace.correlation.histogram import count_frame, frame_arrays
+
+    frames = run.frames()
+    if len(frames) < 2:
+        raise DataFormatError("a g2 chi2 needs a run with at least 2 saved frames")
+    binning = target.params.binning()
+    arrays = [frame_arrays(f, k) for k, f in enumerate(frames)]
+    counts = np.stack([count_frame(h, m, binning, 1).counts for h, m in arrays])
+    n_v = np.array([h.shape[0] for h, _ in arrays])
+    area = np.array([abs(np.linalg.det(m)) for _, m in arrays])
+    g_frames = frame_g2_on_bins(counts, n_v, area, bins)
+    g_mc, e_mc = block_bootstrap_mean(g_frames, n_blocks, seed=seed)
+    return g2_chi2(target, bins, g_mc, e_mc), counts

@@ -55,15 +55,9 @@ from typing import Any, ClassVar
 import numpy as np
 from scipy import sparse
 
-from forcespace.correlation.histogram import count_frame
 from forcespace.errors import ParameterError
 from forcespace.montecarlo.box import box_area, box_area_derivative
-from forcespace.montecarlo.compare import (
-    block_bootstrap_mean,
-    comparison_bins,
-    frame_g2_on_bins,
-    g2_chi2,
-)
+from forcespace.montecarlo.compare import comparison_bins, sampled_g2_chi2
 from forcespace.montecarlo.sample import MonteCarloParams, MonteCarloRun, monte_carlo
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.potential.invert import PotentialParams, potential_from_v2
@@ -100,6 +94,8 @@ class RefineParams(Params):
     min_counts: int = 20  # data pairs a comparison bin needs
     max_step: float = 1.0  # largest |Delta lambda| of one update [kT]
     pmf_start: bool = True  # start from -ln g2 on the matched range (False: from V2)
+    core: str = "hard_disk"  # inside r_min: "hard_disk" (diameter r_min) or "paper" (V2 + V_HC)
+    jump_fraction: float = 0.5  # jump moves per vertex and sweep (see MonteCarloParams)
     n_sweeps: int = 400  # production sweeps per iteration
     n_tune_sweeps: int = 100  # tuning/equilibration sweeps per iteration
     n_saved_frames: int = 200  # frames per iteration for <T>, Cov(T) and the MC g2
@@ -119,6 +115,8 @@ class RefineParams(Params):
         require_range("rebin", self.rebin, 1, None)
         require_range("min_counts", self.min_counts, 0, None)
         require_positive("max_step", self.max_step)
+        require_choice("core", self.core, ("hard_disk", "paper"))
+        require_range("jump_fraction", self.jump_fraction, 0.0, 10.0)
         require_range("n_sweeps", self.n_sweeps, 1, None)
         require_range("n_tune_sweeps", self.n_tune_sweeps, 0, None)
         require_range("n_saved_frames", self.n_saved_frames, 4, None)
@@ -202,7 +200,7 @@ def polar_basis(
     hx, hy = np.meshgrid(c, c, indexing="ij")
     r = np.hypot(hx, hy).ravel()
     theta = np.mod(np.arctan2(hy, hx).ravel(), np.pi)
-    n_r = int(math.floor((params.r_max - params.r_min) / params.basis_dr + 1e-9)) + 1
+    n_r = math.floor((params.r_max - params.r_min) / params.basis_dr + 1e-9) + 1
     nodes_r = params.r_min + params.basis_dr * np.arange(n_r)
     n_t = params.basis_n_theta
     d_theta = np.pi / n_t
@@ -224,6 +222,28 @@ def polar_basis(
     )
     values = shape.multiply(fermi_cutoff(r, h_co, steepness)[None, :]).tocsr()
     return PolarBasis(values=values, shape=shape, n_basis=n_basis)
+
+
+def data_configuration(frames: Any, n_v: int, seed: int = 0) -> np.ndarray:
+    """Fractional coordinates (n_v, 2) of the data's own vertices, to start a chain.
+
+    Takes the frame whose N_v is closest to ``n_v`` (frames: objects with ``heights``
+    (N, 2) and ``lattice`` (2, 2), columns = periods), maps it to s = lattice^-1 h
+    (mod 1), and drops or adds (uniformly random) vertices to reach ``n_v``. Mapped
+    affinely into the Monte Carlo's box M(mu) it keeps the data's topology and
+    density, not its exact shape (the data's box has N1 != 0).
+    """
+    frames = list(frames)
+    if not frames:
+        raise ParameterError("data_configuration needs at least one frame")
+    pick = min(frames, key=lambda f: abs(np.asarray(f.heights).shape[0] - n_v))
+    lattice = np.asarray(pick.lattice, dtype=float)
+    s = np.linalg.solve(lattice, np.asarray(pick.heights, dtype=float).T).T
+    s = s - np.floor(s)
+    rng = np.random.default_rng(seed)
+    if s.shape[0] >= n_v:
+        return np.ascontiguousarray(s[rng.permutation(s.shape[0])[:n_v]])
+    return np.vstack([s, rng.random((n_v - s.shape[0], 2))])
 
 
 def pmf_start(potential: EffectivePotential, target: Any, r_min: float) -> np.ndarray:
@@ -249,7 +269,7 @@ def pmf_start(potential: EffectivePotential, target: Any, r_min: float) -> np.nd
     sums = np.bincount(index.ravel(), weights=np.where(ok, radial_bins, 0.0).ravel())
     n = np.bincount(index.ravel(), weights=ok.ravel().astype(float))
     radial = np.where(n > 0, sums / np.maximum(n, 1.0), 0.0)
-    ring = int(math.floor(r_min / width))
+    ring = math.floor(r_min / width)
     radial[: ring + 1] = radial[min(ring, radial.size - 1)]
     return v2 + radial[index]
 
@@ -335,15 +355,8 @@ def _sample(
     from forcespace.stats import block_average
 
     run: MonteCarloRun = monte_carlo(potential, mc.replace(seed=seed), initial_s=initial_s)
-    binning = target.params.binning()
-    frames = run.frames()
-    counts = np.stack([count_frame(f.heights, f.lattice, binning, 1).counts for f in frames])
-    n = mc.n_vertices
-    area = box_area(mc.mu_init, mc.sigma)
-    g_frames = frame_g2_on_bins(counts, np.full(len(frames), n), np.full(len(frames), area), bins)
-    g_mc, e_mc = block_bootstrap_mean(g_frames, params.n_blocks, seed=seed)
-    chi2 = g2_chi2(target, bins, g_mc, e_mc)
-    frames_t = 0.5 * (basis.values @ counts.reshape(len(frames), -1).T).T
+    chi2, counts = sampled_g2_chi2(run, target, bins, params.n_blocks, seed)
+    frames_t = 0.5 * (basis.values @ counts.reshape(counts.shape[0], -1).T).T
     d = np.asarray(run.du_dmu, dtype=float)
     if d.size >= 2 * params.n_blocks:
         du, du_err = block_average(d, params.n_blocks)
@@ -376,11 +389,11 @@ def invert_potential(
         ensemble="nvt", n_sweeps=params.n_sweeps, n_tune_sweeps=params.n_tune_sweeps,
         record_every=params.record_every,
         n_saved_frames=min(params.n_saved_frames, params.n_sweeps),
+        jump_fraction=params.jump_fraction,
     )  # fmt: skip
+    disk = params.r_min if params.core == "hard_disk" else 0.0
     bins = comparison_bins(target, params.rebin, params.r_min, params.r_max, params.min_counts)
-    basis = polar_basis(
-        potential.x_edges, params, pot_params.h_co, pot_params.fermi_steepness
-    )
+    basis = polar_basis(potential.x_edges, params, pot_params.h_co, pot_params.fermi_steepness)
     n = mc.n_vertices
     area = box_area(mc.mu_init, mc.sigma)
     cell = float(potential.x_edges[1] - potential.x_edges[0]) ** 2
@@ -389,7 +402,7 @@ def invert_potential(
     v2 = pmf_start(potential, target, params.r_min) if params.pmf_start else potential.v2.copy()
     current = potential_from_v2(
         potential.x_edges, potential.y_edges, v2, pot_params, kind=params.method,
-        target_g2=g_target, provenance=Provenance.make("refine", params),
+        target_g2=g_target, provenance=Provenance.make("refine", params), disk_diameter=disk,
     )  # fmt: skip
     s = initial_s
     samples: list[_Sample] = []
@@ -427,7 +440,7 @@ def invert_potential(
         v2 = v2 + (basis.shape.T @ delta).reshape(v2.shape)
         current = potential_from_v2(
             potential.x_edges, potential.y_edges, v2, pot_params, kind=params.method,
-            target_g2=g_target, provenance=Provenance.make("refine", params),
+            target_g2=g_target, provenance=Provenance.make("refine", params), disk_diameter=disk,
         )  # fmt: skip
     chosen = samples[best_k].chi2
     history = InversionHistory(
