@@ -100,6 +100,7 @@ class MonteCarloParams(Params):
     record_every: int = 10  # record mu, A, U, dU/dmu every this many sweeps
     n_saved_frames: int = 10  # configurations saved, evenly spaced over production
     cells_per_cutoff: int = 5  # cell-list resolution (cells per cut-off length)
+    jump_fraction: float = 0.0  # jump moves (uniform anywhere) per sweep, per vertex
     min_n_eff: float = 20.0  # effective samples (energy; and mu in NPT) for ``converged``
     max_drift: float = 4.0  # largest |drift z-score| (first against last third) for ``converged``
     seed: int = 0
@@ -127,6 +128,7 @@ class MonteCarloParams(Params):
         require_range("record_every", self.record_every, 1, None)
         require_range("n_saved_frames", self.n_saved_frames, 0, None)
         require_range("cells_per_cutoff", self.cells_per_cutoff, 1, 8)
+        require_range("jump_fraction", self.jump_fraction, 0.0, 10.0)
         require_range("min_n_eff", self.min_n_eff, 0.0, None)
         require_positive("max_drift", self.max_drift)
 
@@ -191,6 +193,14 @@ class MonteCarloRun(Result):
     energy_drift: float = math.nan
     mu_drift: float = math.nan
     converged: bool = False
+    # the sampled g2 against the data's (NVT at the data's box; set by the study's mc
+    # stage, forcespace.montecarlo.compare.sampled_g2_chi2): chi2 per comparison bin
+    # over g2_chi2_bins bins, and against the data transposed / mirrored (NaN: not run)
+    g2_chi2: float = math.nan
+    g2_chi2_bins: int = 0
+    g2_chi2_transposed: float = math.nan
+    g2_chi2_mirrored: float = math.nan
+    jump_acceptance: float = math.nan  # acceptance of the jump moves (NaN: none made)
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     def frames(self) -> list[HeightFrame]:
@@ -271,17 +281,41 @@ class _State:
     grid: CellGrid
     mu: float
     energy: float
+    jumps_accepted: int = 0
 
 
 def _sweep(
     state: _State, potential: EffectivePotential, params: MonteCarloParams,
     rng: np.random.Generator, step: float, factor: float,
 ) -> int:  # fmt: skip
-    """N vertex moves (random picks); grows the cells on overflow and resumes."""
+    """N Gaussian vertex moves (random picks), then ``jump_fraction`` N jump moves.
+
+    A jump move puts the vertex at a uniformly random point of the cell (a symmetric
+    proposal, accepted with min{1, exp(-c dE)}): it decorrelates a clustered or
+    dense gas that Gaussian steps of the tuned width (a small fraction of the
+    spacing) explore only by slow diffusion. Returns the accepted Gaussian moves
+    (which the step tuning reads); ``state.jumps_accepted`` counts the jumps.
+    """
     n = params.n_vertices
-    picks = rng.integers(0, n, size=n)
-    normals = rng.standard_normal((n, 2))
-    uniforms = rng.random(n)
+    accepted = _moves(
+        state, potential, rng.integers(0, n, size=n), rng.standard_normal((n, 2)),
+        rng.random(n), step, factor,
+    )  # fmt: skip
+    n_jump = round(params.jump_fraction * n)
+    if n_jump:
+        picks = rng.integers(0, n, size=n_jump)
+        cell = rng.random((n_jump, 2)) @ state.grid.reduced.T  # R u: uniform in the cell
+        state.jumps_accepted += _moves(
+            state, potential, picks, cell / step, rng.random(n_jump), step, factor
+        )
+    return accepted
+
+
+def _moves(
+    state: _State, potential: EffectivePotential, picks: np.ndarray, normals: np.ndarray,
+    uniforms: np.ndarray, step: float, factor: float,
+) -> int:  # fmt: skip
+    """The moves dh = step * normals of ``picks``; grows the cells on overflow and resumes."""
     kargs = potential.kernel_args()
     start, accepted = 0, 0
     while True:
@@ -519,6 +553,7 @@ def monte_carlo(
         final_mu=float(state.mu),
         box_step=float(width),
         start="random" if initial_s is None else "given",
+        jump_acceptance=_jump_acceptance(state.jumps_accepted, params, total),
         provenance=Provenance.make("montecarlo", params, seed=params.seed),
         **diagnostics,  # type: ignore[arg-type]
     )
@@ -528,6 +563,12 @@ def _planes(r: np.ndarray) -> tuple[float, float]:
     """Lattice-plane spacings (d_a, d_b) of the basis ``r`` (columns)."""
     area = abs(float(np.linalg.det(r)))
     return area / float(np.hypot(*r[:, 1])), area / float(np.hypot(*r[:, 0]))
+
+
+def _jump_acceptance(accepted: int, params: MonteCarloParams, sweeps: int) -> float:
+    """Accepted over attempted jump moves, tuning sweeps included (NaN: none made)."""
+    tries = round(params.jump_fraction * params.n_vertices) * sweeps
+    return accepted / tries if tries else math.nan
 
 
 def _plane_distances(grid: CellGrid) -> tuple[float, float]:
