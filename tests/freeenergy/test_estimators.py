@@ -44,6 +44,12 @@ def test_ideal_gas_every_estimator(ideal_curve: FreeEnergyCurve) -> None:
     mu, err = est["npt"]
     assert 0 < err < 2e-3 and abs(mu - IDEAL) < 4 * err
     assert ideal_curve.paper_min_n_eff == 50.0  # every weight is 1
+    # 50 configurations are too few for an error bar (METHODS.md 6.2): value kept, flagged
+    assert np.isnan(ideal_curve.paper_mu_star_err)
+    assert ideal_curve.paper_mu_star_flag == "N_v^3 extrapolation, n_eff ~ 50 < 100"
+    assert ideal_curve.method == "mechanical" and ideal_curve.mu_star_flag == ""
+    assert ideal_curve.npt.converged and ideal_curve.npt_n_eff > 200
+    assert ideal_curve.npt_f_mu.size == ideal_curve.npt_f.size > 10
     np.testing.assert_allclose(ideal_curve.paper_f, ideal_curve.f_ideal, atol=1e-12)
     inside = (ideal_curve.mu >= 0.30) & (ideal_curve.mu <= 0.42)  # the node range
     assert np.all(np.isnan(ideal_curve.mechanical_f[~inside]))
@@ -66,6 +72,10 @@ def test_calibration_and_reweighting(ideal_curve: FreeEnergyCurve) -> None:
     near = reweight(ideal_curve, f_near)
     assert abs(near.npt_mu_star - ideal_mu_star(f_near, 15.0)) < 4 * near.npt_mu_star_err
     assert near.npt_n_eff < ideal_curve.npt_n_eff
+    # ... and to a far one (exact mu* 0.4000) it has no overlap: NaN, not 0.3637 +- 0.0005
+    far = reweight(ideal_curve, 8.466e-4)
+    assert np.isnan(far.npt_mu_star) and np.isnan(far.npt_mu_star_err) and far.npt_n_eff < 50
+    assert far.mechanical_mu_star == pytest.approx(ideal_mu_star(8.466e-4, 15.0), abs=1e-8)
     with pytest.raises(ParameterError, match="calibrate"):
         calibrate_f_p_star(ideal_curve, 0.2, "mechanical")
 
@@ -90,15 +100,16 @@ def test_du_dmu_is_finite_difference_of_energy() -> None:
 
 
 def test_estimators_agree_where_paper_is_reliable() -> None:
-    """N_v = 64, a soft Gaussian: n_eff > 40 and the three mu* agree within errors."""
+    """N_v = 64, a soft Gaussian: n_eff > 100 and the three mu* agree within errors."""
     v = gaussian_potential(0.5, 2.0, 8.0, spacing=0.1)
     params = FreeEnergyParams(
         n_v=64, mu_grid=tuple(np.round(np.linspace(0.27, 0.45, 7), 3)), paper_n_v=(64,),
-        paper_n_mc=(1000,), paper_fit_n_v=(64,), mechanical_mu=(0.27, 0.33, 0.39, 0.45),
+        paper_n_mc=(3000,), paper_fit_n_v=(64,), mechanical_mu=(0.27, 0.33, 0.39, 0.45),
         n_sweeps=1000, n_tune_sweeps=100, npt_sweeps=4000, box_move_every=1, record_every=5,
     )  # fmt: skip
     curve = free_energy(v, params)
-    assert curve.paper_min_n_eff > 40
+    assert curve.paper_min_n_eff > params.paper_n_eff_threshold == 100
+    assert curve.mu_star_flag == curve.paper_mu_star_flag == curve.npt_mu_star_flag == ""
     est = curve.estimates()
     assert est["mechanical"][0] < IDEAL - 0.02  # a real shift from the ideal gas
     for a in est:
@@ -148,7 +159,8 @@ def test_scaling_fit_recovers_cubic_law() -> None:
 def test_save_load_and_validation(ideal_curve: FreeEnergyCurve, tmp_path: Path) -> None:
     back = FreeEnergyCurve.load(ideal_curve.save(tmp_path / "fe.h5"))
     assert back.params == ideal_curve.params
-    assert back.estimates() == ideal_curve.estimates()
+    np.testing.assert_equal(back.estimates(), ideal_curve.estimates())  # NaN == NaN here
+    assert back.paper_mu_star_flag == ideal_curve.paper_mu_star_flag != ""
     np.testing.assert_array_equal(back.paper.epsilon, ideal_curve.paper.epsilon)
     np.testing.assert_array_equal(back.npt.area, ideal_curve.npt.area)
     with pytest.raises(ParameterError, match="paper_fit_n_v"):

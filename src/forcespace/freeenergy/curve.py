@@ -17,7 +17,10 @@ macroscopic friction coefficient. Three estimators run side by side
 Calibration (decision 13): with ``calibrate_mu`` set, f_p* is chosen so that the
 ``calibrate_with`` estimator gives mu* = calibrate_mu at this state point (the seed
 does this at phi = 0.80, sigma = 100); every estimator is then evaluated at that
-f_p*. Otherwise ``f_p_star`` is used. :func:`reweight` re-evaluates a curve at
+f_p*. Otherwise ``f_p_star`` is used. ``calibrate_with`` is also the primary
+estimator: the curve's ``mu_star`` is its value, NaN included (never another
+estimator's), and ``mu_star_flag`` says why a value is missing or doubtful
+(:func:`assemble`). :func:`reweight` re-evaluates a curve at
 another f_p* without sampling again (exact for "paper" and "mechanical", by
 reweighting for "npt").
 
@@ -49,16 +52,16 @@ from forcespace.freeenergy.ideal import (
 from forcespace.freeenergy.mechanical import (
     MechanicalSamples,
     fit_p_ex,
+    mechanical_estimate,
     mechanical_f_p_star,
     mechanical_free_energy,
-    mechanical_mu_star,
     sample_mechanical,
 )
 from forcespace.freeenergy.minimum import free_energy_per_vertex, minimize_free_energy
 from forcespace.freeenergy.npt import (
     NptSamples,
     npt_f_p_star,
-    npt_free_energy,
+    npt_free_energy_points,
     npt_mu_star,
     sample_npt,
 )
@@ -92,6 +95,7 @@ class FreeEnergyParams(Params):
     paper_n_mc: tuple[int, ...] = (50000, 50000, 50000, 37500, 25000)
     paper_fit_n_v: tuple[int, ...] = (512, 1024)
     paper_power: float = 3.0  # the seed's eps = N_v^3 e(mu)
+    paper_n_eff_threshold: float = 100.0  # smallest fit-size n_eff with an error (6.2)
     # Monte Carlo (mechanical and NPT routes), see MonteCarloParams
     mechanical_mu: tuple[float, ...] = (0.27, 0.30, 0.33, 0.36, 0.39, 0.42, 0.45)
     mechanical_degree: int = 2
@@ -101,7 +105,9 @@ class FreeEnergyParams(Params):
     vertex_step: float = 0.1
     npt_sweeps: int = 1000
     npt_discard: float = 0.1  # fraction of the NPT series dropped as equilibration
-    box_move_every: int = 2  # NPT box move every this many sweeps
+    npt_n_eff_threshold: float = 50.0  # reweighted NPT n_eff below which mu* is NaN
+    box_move_every: int = 1  # NPT box moves every this many sweeps
+    box_moves_per_sweep: int = 4  # NPT box moves each time (see montecarlo.sample)
     n_blocks: int = 10  # batch means
     n_resample: int = 200  # resamples for the paper route's error on mu*
     seed: int = 0
@@ -134,8 +140,12 @@ class FreeEnergyParams(Params):
         if missing or not self.paper_fit_n_v:
             raise ParameterError(f"paper_fit_n_v={self.paper_fit_n_v} must be among paper_n_v")
         require_range("mechanical_degree", self.mechanical_degree, 0, 3)
-        for name in ("n_sweeps", "npt_sweeps", "record_every", "box_move_every"):
+        for name in (
+            "n_sweeps", "npt_sweeps", "record_every", "box_move_every", "box_moves_per_sweep",
+        ):  # fmt: skip
             require_range(name, getattr(self, name), 1, None)
+        require_range("paper_n_eff_threshold", self.paper_n_eff_threshold, 0.0, None)
+        require_range("npt_n_eff_threshold", self.npt_n_eff_threshold, 0.0, None)
         require_range("n_tune_sweeps", self.n_tune_sweeps, 0, None)
         require_positive("vertex_step", self.vertex_step)
         require_range("npt_discard", self.npt_discard, 0.0, 0.9)
@@ -153,6 +163,7 @@ class FreeEnergyParams(Params):
             n_sweeps=n_sweeps,
             n_tune_sweeps=self.n_tune_sweeps,
             box_move_every=self.box_move_every,
+            box_moves_per_sweep=self.box_moves_per_sweep,
             vertex_step=self.vertex_step,
             pair_counting=self.pair_counting,
             record_every=self.record_every,
@@ -165,15 +176,22 @@ class FreeEnergyParams(Params):
 class FreeEnergyCurve(Result):
     """f(mu) and mu* of one state point by each estimator (arrays (n_mu,) on ``mu``).
 
-    ``mu_star``/``mu_star_err`` are those of ``method`` (the ``calibrate_with``
-    estimator, else the first available of mechanical, npt, paper). ``f_*`` are free
-    energies per vertex with their minimum on the grid set to 0 (NaN where the
-    estimator does not reach). Paper route: ``paper_mu_star_by_size`` (n_sizes,) is
-    each size's own minimum (no extrapolation); ``paper_min_n_eff`` the smallest
-    effective sample size of the sizes used in the fit. Mechanical route:
-    ``mechanical_epsilon`` is eps(mu) at ``n_v`` integrated from the ideal gas
-    (A -> inf) through the virial-form fit of p_ex, reliable only when the nodes
-    reach dilute boxes (small mu); the differences in ``mechanical_f`` are not.
+    ``mu_star``/``mu_star_err`` are those of ``method``, the ``calibrate_with``
+    estimator, even when NaN; ``mu_star_flag`` is "" when that value is fine and
+    otherwise a short reason (each estimator's own in ``<name>_mu_star_flag``):
+    "outside the sampled mu range [lo, hi]" (mechanical), "n_eff = ... < 50" (NPT
+    reweighting without overlap), "N_v^3 extrapolation, n_eff ~ ..." (paper: value
+    kept, error NaN), "... did not run". ``f_*`` are free energies per vertex with
+    their minimum on the grid set to 0 (NaN where the estimator does not reach),
+    except ``npt_f``, given on the NPT histogram's own points ``npt_f_mu`` (a
+    histogram is often narrower than a grid spacing; files written before
+    ``npt_f_mu`` existed hold ``npt_f`` on ``mu``). Paper route:
+    ``paper_mu_star_by_size`` (n_sizes,) is each size's own minimum (no
+    extrapolation); ``paper_min_n_eff`` the smallest effective sample size of the
+    sizes used in the fit. Mechanical route: ``mechanical_epsilon`` is eps(mu) at
+    ``n_v`` integrated from the ideal gas (A -> inf) through the virial-form fit of
+    p_ex, reliable only when the nodes reach dilute boxes (small mu); the
+    differences in ``mechanical_f`` are not.
     """
 
     SCHEMA_VERSION: ClassVar[int] = 1
@@ -209,6 +227,11 @@ class FreeEnergyCurve(Result):
     npt_mu_star: float | None = None
     npt_mu_star_err: float | None = None
     npt_n_eff: float | None = None
+    npt_f_mu: FloatArray | None = None
+    mu_star_flag: str = ""
+    paper_mu_star_flag: str = ""
+    mechanical_mu_star_flag: str = ""
+    npt_mu_star_flag: str = ""
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     def estimates(self) -> dict[str, tuple[float, float]]:
@@ -278,7 +301,7 @@ def calibrate_f_p_star(
             raise ParameterError(f"calibrate_mu={mu_target} outside mechanical_mu range")
         return mechanical_f_p_star(fit, mu_target, p.sigma)
     if method == "npt" and curve.npt is not None:
-        return npt_f_p_star(curve.npt, mu_target)[0], math.nan
+        return npt_f_p_star(curve.npt, mu_target, p.npt_n_eff_threshold)[0], math.nan
     if method == "paper" and curve.paper_epsilon_phys is not None:
         spline = CubicSpline(curve.mu, curve.paper_epsilon_phys)
         d_eps = float(spline(mu_target, 1))
@@ -295,14 +318,18 @@ def assemble(
     f_p_star_err: float = 0.0,
     calibrated: bool = False,
 ) -> FreeEnergyCurve:
-    """All estimates at ``f_p_star`` from the raw samples of each estimator."""
+    """All estimates at ``f_p_star`` from the raw samples of each estimator.
+
+    ``method`` is ``params.calibrate_with`` and ``mu_star`` its value, whether or not
+    it is finite; no other estimator stands in for it.
+    """
     mu = np.asarray(params.mu_grid, dtype=float)
     fields: dict[str, object] = {}
     if paper is not None:
         fields.update(_paper_part(params, paper, f_p_star))
     if mech is not None:
         fit = fit_p_ex(mech, params.mechanical_degree)
-        m_star, m_err = mechanical_mu_star(fit, f_p_star, params.sigma)
+        m_star, m_err, m_flag = mechanical_estimate(fit, f_p_star, params.sigma)
         inside = (mu >= fit.mu_lo) & (mu <= fit.mu_hi)
         fields.update(
             mechanical=mech,
@@ -310,21 +337,36 @@ def assemble(
             mechanical_f=mechanical_free_energy(fit, mu, f_p_star, params.sigma),
             mechanical_mu_star=m_star,
             mechanical_mu_star_err=m_err,
+            mechanical_mu_star_flag=m_flag,
         )
     if npt is not None:
         n_blocks = min(params.n_blocks, max(2, npt.area.size // 3))
-        n_star, n_err, n_eff = npt_mu_star(npt, f_p_star, n_blocks)
+        threshold = params.npt_n_eff_threshold
+        n_star, n_err, n_eff = npt_mu_star(npt, f_p_star, n_blocks, threshold)
+        n_flag = ""
+        if not n_eff >= threshold:
+            n_flag = f"n_eff = {n_eff:.3g} < {threshold:g}"
+            if f_p_star != npt.f_p_star:
+                n_flag += f" (no overlap with the sampled f_p* = {npt.f_p_star:.4g})"
+        elif math.isfinite(npt.tau) and not npt.converged:
+            n_flag = "NPT chain not converged (drift or n_eff < min_n_eff)"
+        f_mu, f_npt = npt_free_energy_points(npt, f_p_star, min_n_eff=threshold)
         fields.update(
             npt=npt,
-            npt_f=npt_free_energy(npt, mu, f_p_star),
+            npt_f=f_npt,
+            npt_f_mu=f_mu,
             npt_mu_star=n_star,
             npt_mu_star_err=n_err,
             npt_n_eff=n_eff,
+            npt_mu_star_flag=n_flag,
         )
-    order = [params.calibrate_with] + [e for e in ESTIMATORS if e != params.calibrate_with]
-    ran = [e for e in order if fields.get(f"{e}_mu_star") is not None]
-    finite = [e for e in ran if math.isfinite(float(fields[f"{e}_mu_star"]))]  # type: ignore[arg-type]
-    method = (finite or ran)[0]
+    method = params.calibrate_with
+    if f"{method}_mu_star" in fields:
+        star = float(fields[f"{method}_mu_star"])  # type: ignore[arg-type]
+        star_err = float(fields[f"{method}_mu_star_err"])  # type: ignore[arg-type]
+        flag = str(fields.get(f"{method}_mu_star_flag", ""))
+    else:
+        star, star_err, flag = math.nan, math.nan, f"{method} did not run"
     f_id = ideal_free_energy(mu, f_p_star, params.sigma)
     return FreeEnergyCurve(
         params=params,
@@ -334,9 +376,10 @@ def assemble(
         mu=mu,
         area=box_area_array(mu, params.sigma),
         f_ideal=f_id - f_id.min(),
-        mu_star=float(fields[f"{method}_mu_star"]),  # type: ignore[arg-type]
-        mu_star_err=float(fields[f"{method}_mu_star_err"]),  # type: ignore[arg-type]
+        mu_star=star,
+        mu_star_err=star_err,
         method=method,
+        mu_star_flag=flag,
         provenance=Provenance.make("freeenergy", params, seed=params.seed),
         **fields,  # type: ignore[arg-type]
     )
@@ -345,7 +388,15 @@ def assemble(
 def _paper_part(
     params: FreeEnergyParams, paper: UniformSampling, f_p_star: float
 ) -> dict[str, object]:
-    """The seed's N_v^3 extrapolation, its f(mu) at n_v and each size's own minimum."""
+    """The seed's N_v^3 extrapolation, its f(mu) at n_v and each size's own minimum.
+
+    Kept as the paper's literal option, and biased: even for the hard core alone
+    (V_HC, no V2) the fitted size exponent is ~2, not 3, and the extrapolated mu* was
+    0.3427 +- 0.0017 against the exact 0.3547 of an independent check. When the
+    smallest effective sample size of the sizes in the fit is below
+    ``params.paper_n_eff_threshold`` (100, METHODS.md 6.2) the error of mu* is NaN
+    (the value is kept) and the flag says so.
+    """
     fit = scaling_fit(paper, params.paper_fit_n_v, params.n_v, params.paper_power)
     mu = paper.mu
     eps_phys = fit.epsilon_phys
@@ -361,6 +412,16 @@ def _paper_part(
         ]
     )
     rows = [paper.n_v.tolist().index(n) for n in params.paper_fit_n_v]
+    min_n_eff = float(np.nanmin(paper.n_eff[rows]))
+    flag = ""
+    if not min_n_eff >= params.paper_n_eff_threshold:
+        err = math.nan
+        extrapolated = any(n != params.n_v for n in params.paper_fit_n_v)
+        flag = f"n_eff ~ {min_n_eff:.2g} < {params.paper_n_eff_threshold:g}"
+        if extrapolated:
+            flag = f"N_v^{params.paper_power:g} extrapolation, {flag}"
+    if not math.isfinite(star):
+        flag = "; ".join(x for x in ("no minimum inside the mu grid", flag) if x)
     finite = f_phys[np.isfinite(f_phys)]
     return {
         "paper": paper,
@@ -373,5 +434,6 @@ def _paper_part(
         "paper_mu_star": star,
         "paper_mu_star_err": err,
         "paper_mu_star_by_size": by_size,
-        "paper_min_n_eff": float(np.nanmin(paper.n_eff[rows])),
+        "paper_min_n_eff": min_n_eff,
+        "paper_mu_star_flag": flag,
     }

@@ -13,7 +13,11 @@ with dU/dmu = sum_pairs grad V . D h, D = M' M^-1 (recorded by the Monte Carlo a
 the root mu* solves h(mu) = 1/A(mu) - f_p* - p_ex(mu) = 0. Fixed-box (NVT) runs at a
 few nodes mu_k give p_ex(mu_k) with batch-mean errors; a weighted polynomial fit
 (degree <= 2) smooths them, and the root is found by brentq inside the node range.
-Its error is the fit's standard error of p_ex at mu* over |h'(mu*)|. The same fit
+Its error is the fit's standard error of p_ex at mu* over |h'(mu*)|. A root outside
+the node range is not extrapolated: mu* is NaN and the flag of
+:func:`mechanical_estimate` says "outside the sampled mu range [lo, hi]";
+:func:`bracketing_nodes` centres the nodes on a given mu (e.g. the data's own
+tiling-box mu) so that the root lies inside. The same fit
 gives f_p* for a target mu (calibration, decision 13) and, by thermodynamic
 integration (METHODS.md 6.3 C), the free energy per vertex
 
@@ -31,6 +35,7 @@ from numpy.typing import NDArray
 from scipy.integrate import cumulative_trapezoid
 from scipy.optimize import brentq
 
+from forcespace.errors import ParameterError
 from forcespace.freeenergy.ideal import box_area_array, box_area_derivative_array
 from forcespace.freeenergy.parallel import map_tasks
 from forcespace.freeenergy.statistics import block_average
@@ -196,6 +201,18 @@ def mechanical_mu_star(
 
     Returns (mu*, error); (NaN, NaN) if h has no sign change there.
     """
+    return mechanical_estimate(fit, f_p_star, sigma, extrapolate)[:2]
+
+
+def mechanical_estimate(
+    fit: PexFit, f_p_star: float, sigma: float, extrapolate: float = 0.0
+) -> tuple[float, float, str]:
+    """(mu*, error, flag) of :func:`mechanical_mu_star`; the flag is "" when mu* is fine.
+
+    Otherwise it says why: "outside the sampled mu range [lo, hi]" (with the side the
+    root lies on) when h keeps its sign over the range, "extrapolated ..." when a
+    widened range (``extrapolate`` > 0) found it beyond the nodes.
+    """
     lo = max(fit.mu_lo - extrapolate, 1e-3)
     hi = min(fit.mu_hi + extrapolate, 0.999)
 
@@ -205,13 +222,46 @@ def mechanical_mu_star(
     grid = np.linspace(lo, hi, 201)
     vals = np.array([h(m) for m in grid])
     change = np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)
+    nodes = f"[{fit.mu_lo:.4g}, {fit.mu_hi:.4g}]"
     if change.size == 0:
-        return math.nan, math.nan
+        # 1/A grows with mu: h < 0 throughout puts the root above the range
+        side = "above" if vals[-1] < 0 else "below"
+        return math.nan, math.nan, f"outside the sampled mu range {nodes} (mu* {side})"
     k = int(change[0])
     root = grid[k] if vals[k] == 0 else float(brentq(h, grid[k], grid[k + 1], xtol=1e-12))
     d = 1e-6
     slope = (h(root + d) - h(root - d)) / (2 * d)
-    return float(root), fit.std(root) / abs(slope) if slope != 0 else math.inf
+    err = fit.std(root) / abs(slope) if slope != 0 else math.inf
+    flag = ""
+    if not fit.mu_lo <= root <= fit.mu_hi:
+        flag = f"extrapolated outside the sampled mu range {nodes}"
+    return float(root), err, flag
+
+
+def bracketing_nodes(mu_centre: float, half_width: float, n: int) -> tuple[float, ...]:
+    """``n`` increasing nodes spanning mu_centre +- half_width, inside (0.05, 0.95).
+
+    The span is centred on ``mu_centre`` (e.g. the data's own tiling-box mu, near
+    which the root of the mechanical route lies) and cut at the bounds (so it is
+    asymmetric there); nodes are rounded to 6 decimals.
+
+    >>> bracketing_nodes(0.36, 0.06, 5)
+    (0.3, 0.33, 0.36, 0.39, 0.42)
+    >>> bracketing_nodes(0.08, 0.1, 3)
+    (0.050001, 0.115, 0.18)
+    """
+    if n < 2:
+        raise ParameterError(f"n={n} must be >= 2")
+    if not half_width > 0:
+        raise ParameterError(f"half_width={half_width} must be > 0")
+    if not 0.05 < mu_centre < 0.95:
+        raise ParameterError(f"mu_centre={mu_centre} must lie in (0.05, 0.95)")
+    lo = max(mu_centre - half_width, 0.050001)
+    hi = min(mu_centre + half_width, 0.949999)
+    nodes = np.round(np.linspace(lo, hi, n), 6)
+    if np.any(np.diff(nodes) <= 0):
+        raise ParameterError(f"{n} nodes in [{lo}, {hi}] are not distinct at 6 decimals")
+    return tuple(float(x) for x in nodes)
 
 
 def mechanical_f_p_star(fit: PexFit, mu_target: float, sigma: float) -> tuple[float, float]:

@@ -14,6 +14,14 @@ large N_v (n_eff -> 1, bias ~ s sqrt(2 ln N_MC)). The seed's scaling collapse
 eps = N_v^3 e(mu) is fitted (weighted least squares through the origin over the
 chosen sizes) and extrapolated to the physical N_v; the fitted exponent of
 |eps| ~ N_v^b is reported as a diagnostic of that collapse.
+
+This is the paper's literal estimator, kept as a baseline. Its extrapolation is
+biased even for the hard core alone (V_HC with its Fermi cut-off, no V2): the
+fitted size exponent is ~2, not 3, and the extrapolated mu* came out 0.3427 +-
+0.0017 against the exact 0.3547 of an independent check. Where the smallest
+effective sample size of the sizes in the fit is below 100 (METHODS.md 6.2;
+``FreeEnergyParams.paper_n_eff_threshold``) the stage reports the error of its mu*
+as NaN and flags it (:func:`forcespace.freeenergy.curve.assemble`).
 """
 
 from __future__ import annotations

@@ -37,15 +37,28 @@ def plot_epsilon(curve: FreeEnergyCurve, ax: Any = None, n_v: int | None = None,
 
 
 def plot_free_energy(curve: FreeEnergyCurve, ax: Any = None, **kw: Any) -> Any:
-    """Seed Fig. 3 inset: f(mu) (seed Eq. 6, min 0) by each estimator, mu* marked."""
+    """Seed Fig. 3 inset: f(mu) (seed Eq. 6, min 0) by each estimator, mu* marked.
+
+    The paper and mechanical curves are lines on the mu grid; the NPT estimate is
+    drawn as markers on its histogram's own points (``npt_f_mu``), which may all lie
+    between two grid points. A flagged mu* (``<name>_mu_star_flag``) is labelled so.
+    """
     ax = _axes(ax)
     ax.plot(curve.mu, curve.f_ideal, color="0.6", ls=":", label="ideal gas")
-    styles = {"paper": "o-", "mechanical": "s-", "npt": "^-"}
+    styles = {"paper": "o-", "mechanical": "s-", "npt": "^"}
     for name, (mu_star, err) in curve.estimates().items():
         f = getattr(curve, f"{name}_f")
-        line = ax.plot(curve.mu, f, styles[name], label=f"{name}: $\\mu^*$={mu_star:.4f}", **kw)
-        if np.isfinite(mu_star):
+        x = curve.mu
+        if name == "npt" and curve.npt_f_mu is not None:
+            x = curve.npt_f_mu
+        label = f"{name}: $\\mu^*$={mu_star:.4f}"
+        if getattr(curve, f"{name}_mu_star_flag", ""):
+            label += " (flagged)"
+        line = ax.plot(x, f, styles[name], label=label, **kw)
+        if np.isfinite(mu_star) and np.isfinite(err):
             ax.axvspan(mu_star - err, mu_star + err, color=line[0].get_color(), alpha=0.2)
+        elif np.isfinite(mu_star):  # no error worth drawing (e.g. the paper's at n_eff ~ 1)
+            ax.axvline(mu_star, color=line[0].get_color(), ls="--", lw=0.8)
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(r"$f(\mu) - f_{\min}$")
     ax.legend(fontsize="small")

@@ -19,11 +19,16 @@ def _axes(ax: Axes | None) -> Axes:
 
 
 def plot_mu_trajectory(run: Any, ax: Axes | None = None, **kw: Any) -> Axes:
-    """mu against production sweep."""
+    """mu against production sweep; the title gives tau_mu and n_eff_mu when recorded."""
     ax = _axes(ax)
     ax.plot(run.sweep, run.mu, **kw)
     ax.set_xlabel("sweep")
     ax.set_ylabel(r"$\mu$")
+    tau, n_eff = getattr(run, "tau_mu", np.nan), getattr(run, "n_eff_mu", np.nan)
+    if np.isfinite(tau):
+        every = run.params.record_every
+        ok = "" if getattr(run, "converged", False) else ", not converged"
+        ax.set_title(rf"$\tau_\mu$ = {tau * every:.3g} sweeps, $n_{{eff}}$ = {n_eff:.3g}{ok}")
     return ax
 
 
