@@ -31,7 +31,7 @@ def ideal_curve() -> FreeEnergyCurve:
     params = FreeEnergyParams(
         n_v=200, paper_n_v=(50, 100), paper_n_mc=(50, 50), paper_fit_n_v=(100,),
         mechanical_mu=(0.30, 0.36, 0.42), n_sweeps=50, n_tune_sweeps=20,
-        npt_sweeps=4000, box_move_every=1, record_every=2,
+        npt_sweeps=4000, box_move_every=1, box_moves_per_sweep=1, record_every=2,
     )  # fmt: skip
     return free_energy(zero_potential(), params)
 

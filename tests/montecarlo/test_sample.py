@@ -21,6 +21,7 @@ from forcespace.montecarlo.box import tiling_box
 from forcespace.montecarlo.cells import build_grid, cell_offsets
 from forcespace.montecarlo.energy import grid_sums
 from forcespace.montecarlo.sample import box_grid, drift_z
+from forcespace.plots.montecarlo import plot_mu_trajectory
 from forcespace.potential import gaussian_potential, hard_disk_potential, zero_potential
 from forcespace.stats.equilibration import statistical_inefficiency
 
@@ -208,6 +209,7 @@ def test_ideal_gas_npt_at_n300_samples_the_gamma_law_and_decorrelates_mu():
     )  # fmt: skip
     run = monte_carlo(zero_potential(), params)
     assert run.n_eff_mu >= 50 and run.converged and run.start == "random"
+    assert "sweeps" in plot_mu_trajectory(run).get_title()
     assert run.tau_mu == pytest.approx(statistical_inefficiency(run.mu))
     assert run.n_eff_mu == pytest.approx(run.mu.size / run.tau_mu)
     # the energy is exactly 0: no fluctuation, no drift, equilibrated from the start
