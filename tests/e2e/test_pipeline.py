@@ -32,7 +32,7 @@ def test_every_result_exists_and_loads(tiny_root: Path) -> None:
     per_replica = sum(s.scope == "replica" for s in PIPELINE)
     per_point = sum(s.scope == "point" for s in PIPELINE)
     per_study = sum(s.scope == "study" for s in PIPELINE)
-    assert (per_replica, per_point, per_study) == (1, 7, 2)
+    assert (per_replica, per_point, per_study) == (1, 8, 2)  # paper_route beside freeenergy
     replicas = results.study.replicas
     assert replicas == 2  # the tiny study runs two replicas per point
     n_tasks = (per_point + per_replica * replicas) * len(results.grid) + per_study

@@ -1,4 +1,4 @@
-"""The optional IBI stage of the pipeline: off by default, wired into mc and freeenergy."""
+"""The inversion stage of the pipeline: off in tiny (the paper's bare V2), wired into mc and freeenergy."""
 
 from __future__ import annotations
 
@@ -37,13 +37,19 @@ def test_refinement_runs_and_feeds_the_monte_carlo(tmp_path: Path) -> None:
     root.mkdir()
     study = root / "study.toml"
     text = Path(study_path("tiny")).read_text()
-    text += "\n[refine]\nn_iterations = 1\nn_sweeps = 20\nn_tune_sweeps = 5\nn_saved_frames = 2\n"
+    text = text.replace(
+        "n_iterations = 0  # the paper's bare potential (the inversion has its own tests)",
+        "n_iterations = 1\nn_sweeps = 20\nn_tune_sweeps = 5\nn_saved_frames = 8\n"
+        "n_blocks = 2\nmin_counts = 0",
+    )
     study.write_text(text)
     args = ["run", str(study), "--root", str(root), "--scheduler", "serial", "--no-progress"]
     assert main([*args, "--no-report"]) == 0
     tasks = _tasks(root)
     refined = load_result(tasks["refine[phi0.8_sigma100]"].path)
     assert refined.refined is True
-    assert refined.history.distance.shape == (2,)  # the bare potential and one update
-    assert np.all(np.isfinite(refined.history.distance))
+    history = refined.history
+    assert 1 <= history.chi2.shape[0] <= 2  # the start and at most one update
+    assert np.all(np.isfinite(history.chi2)) and history.n_bins > 0
+    assert 0 <= history.best < history.chi2.shape[0]
     assert np.all(np.isfinite(load_result(tasks["mc[phi0.8_sigma100]"].path).mu))

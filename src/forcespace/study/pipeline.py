@@ -39,7 +39,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from forcespace.errors import ParameterError
+from forcespace.errors import ForcespaceError, ParameterError
 from forcespace.params import Params, require_choice, require_range
 from forcespace.results import Provenance, Result
 from forcespace.study.config import STAGE_PARAMS
@@ -125,45 +125,12 @@ class SimulatedRheology(Result):
 
 
 @dataclasses.dataclass(frozen=True)
-class RefineParams(Params):
-    """Optional iterative Boltzmann inversion of the potential (METHODS.md 5.1; stage ``refine``).
-
-    ``n_iterations = 0`` (the default, the paper's choice) passes the bare potential
-    V2 = -ln(g2/g2(|h|)) through unchanged. Otherwise each iteration samples the vertex
-    gas at the data's own box (N_v, sigma_box and the mean tiling area of the point)
-    and updates V <- V + alpha ln(g_MC/g_data); the best potential is kept.
-    """
-
-    STAGE: ClassVar[str] = "refine"
-
-    n_iterations: int = 0
-    alpha: float = 0.3  # IBI damping
-    r_max: float = 10.0  # |h| range of the g2 distance [force_scale]
-    ensemble: str = "nvt"  # "nvt": at the data's box; "npt": with box moves at f_p_star
-    n_sweeps: int = 500
-    n_tune_sweeps: int = 100
-    record_every: int = 10
-    n_saved_frames: int = 20  # configurations whose g2 is compared with the data's
-    seed: int = 0
-
-    def validate(self) -> None:
-        require_range("n_iterations", self.n_iterations, 0, None)
-        require_range("alpha", self.alpha, 0.0, 1.0, lo_open=True)
-        require_range("r_max", self.r_max, 0.0, None, lo_open=True)
-        require_choice("ensemble", self.ensemble, ("nvt", "npt"))
-        require_range("n_sweeps", self.n_sweeps, 1, None)
-        require_range("n_tune_sweeps", self.n_tune_sweeps, 0, None)
-        require_range("record_every", self.record_every, 1, None)
-        require_range("n_saved_frames", self.n_saved_frames, 1, None)
-
-
-@dataclasses.dataclass(frozen=True)
 class RefinedPotential(Result):
     """The potential used downstream (Monte Carlo, free energy) and its IBI history."""
 
     potential: Result  # EffectivePotential
     refined: bool  # False: the bare potential (n_iterations = 0)
-    history: Result | None = None  # RefinementHistory (distance to the data g2 per step)
+    history: Result | None = None  # InversionHistory (chi2 of the data g2 per iteration)
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     SCHEMA_VERSION: ClassVar[int] = 1
@@ -200,6 +167,14 @@ class Calibration(Result):
     mu_star: np.ndarray  # (P,) primary estimator after reweighting
     mu_star_err: np.ndarray  # (P,)
     method: str
+    # the paper's literal route (stage paper_route: bare V2, uniform sampling, N_v^3),
+    # calibrated the same way with its own estimator; empty when the stage did not run
+    paper_f_p_star: float = math.nan
+    paper_mu_star: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    paper_mu_star_err: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    # per point: why mu* is not trustworthy ("" = no flag), corrected route then paper's
+    mu_star_flag: tuple[str, ...] = ()
+    paper_mu_star_flag: tuple[str, ...] = ()
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     SCHEMA_VERSION: ClassVar[int] = 1
@@ -391,53 +366,133 @@ def data_mu(series: TilingSeries, lo: float, hi: float) -> float:
     return float(min(max(mu, lo + eps), hi - eps))
 
 
+def data_box_mc(series: TilingSeries, mc: Any = None) -> Any:
+    """Monte Carlo parameters at the data's own box: N_v, sigma_box and the mean area.
+
+    ``mc`` (a MonteCarloParams) supplies everything else; default: its defaults.
+    """
+    from forcespace.montecarlo.sample import MonteCarloParams
+
+    mc = MonteCarloParams() if mc is None else mc
+    n_v, sigma = physical_box(series)
+    return mc.replace(n_vertices=n_v, sigma=sigma, mu_init=data_mu(series, mc.mu_min, mc.mu_max))
+
+
 def compute_refine(ctx: TaskContext) -> Result:
-    """Optional IBI of the point's potential against its own g2 (see :class:`RefineParams`)."""
-    params: RefineParams = ctx.params  # type: ignore[assignment]
+    """Invert the point's g2 into the potential that reproduces it (METHODS.md 11).
+
+    ``n_iterations = 0`` passes the paper's bare V2 through. Otherwise inverse Monte
+    Carlo (or IBI) at the data's own box, the first chain started from the data's own
+    vertices (:func:`forcespace.montecarlo.inversion.invert_potential`).
+    """
+    from forcespace.montecarlo.inversion import data_configuration, invert_potential
+
+    params = ctx.params
     bare = ctx.upstream["potential"]
     if params.n_iterations == 0:
         return RefinedPotential(potential=bare, refined=False)
-    from forcespace.montecarlo.refine import refine_potential
-    from forcespace.montecarlo.sample import MonteCarloParams
-
     series = ctx.upstream["tile"]
-    n_v, sigma = physical_box(series)
-    mc = MonteCarloParams(
-        n_vertices=n_v, sigma=sigma, mu_init=data_mu(series, 0.0, 1.0),
-        ensemble=params.ensemble, n_sweeps=params.n_sweeps, n_tune_sweeps=params.n_tune_sweeps,
-        record_every=params.record_every, n_saved_frames=params.n_saved_frames,
-        seed=task_seed(ctx),
-    )  # fmt: skip
-    best, history = refine_potential(
-        bare, ctx.upstream["correlate"], mc, None, params.n_iterations, params.alpha,
-        params.r_max, progress=ctx.progress,
-    )  # fmt: skip
+    seed = task_seed(ctx)
+    mc = data_box_mc(series).replace(seed=seed)
+    start = data_configuration(series.tilings, mc.n_vertices, seed)
+    best, history = invert_potential(
+        bare, ctx.upstream["correlate"], mc, params, progress=ctx.progress, initial_s=start
+    )
     return RefinedPotential(potential=best, refined=True, history=history)
 
 
 def compute_mc(ctx: TaskContext) -> Result:
-    """Stage 5: Monte Carlo of the vertex gas at the physical N_v and sigma.
+    """Stage 5: Monte Carlo of the vertex gas at the data's own box (the paper's Fig. 2c test).
 
-    The chain starts in the data's own tiling box (the mean area of the point's
-    tilings), so that an NVT run (``ensemble = "nvt"``) samples the gas at the data's
-    density, the fair comparison of the paper's Fig. 2c, and an NPT run starts there.
+    N_v, sigma_box and mu are the point's (the mean tiling area); the chain starts from
+    the data's own vertices. With ``ensemble = "nvt"`` it samples the gas at the data's
+    density, the fair comparison of g2: the run's ``g2_chi2`` against the point's g2
+    (the comparison bins of :class:`~forcespace.montecarlo.inversion.RefineParams`'
+    defaults) and its <dU/dmu> (the f_p* that makes the data's box the free-energy
+    minimum, :func:`implied_f_p_star`) are what the report shows per point.
     """
+    from forcespace.montecarlo.compare import comparison_bins, sampled_g2_chi2
+    from forcespace.montecarlo.inversion import RefineParams, data_configuration
     from forcespace.montecarlo.sample import monte_carlo
 
     series = ctx.upstream["tile"]
-    n_v, sigma = physical_box(series)
-    mu0 = data_mu(series, ctx.params.mu_min, ctx.params.mu_max)
-    params = ctx.params.replace(n_vertices=n_v, sigma=sigma, mu_init=mu0, seed=task_seed(ctx))
-    return monte_carlo(ctx.upstream["refine"].potential, params, progress=ctx.progress)
+    seed = task_seed(ctx)
+    params = data_box_mc(series, ctx.params).replace(seed=seed)
+    start = data_configuration(series.tilings, params.n_vertices, seed)
+    run = monte_carlo(ctx.upstream["refine"].potential, params, ctx.progress, initial_s=start)
+    if params.ensemble != "nvt" or run.heights.shape[0] < 2:
+        return run
+    cmp = RefineParams()
+    target = ctx.upstream["correlate"]
+    bins = comparison_bins(target, cmp.rebin, cmp.r_min, cmp.r_max, cmp.min_counts)
+    chi2, _ = sampled_g2_chi2(run, target, bins, cmp.n_blocks, seed)
+    return dataclasses.replace(
+        run, g2_chi2=chi2.chi2_per_dof, g2_chi2_bins=chi2.n_bins,
+        g2_chi2_transposed=chi2.transposed, g2_chi2_mirrored=chi2.mirrored,
+    )  # fmt: skip
+
+
+def implied_f_p_star(run: Any) -> tuple[float, float]:
+    """(f_p*, error) that makes an NVT run's box the minimum of f (METHODS.md 6.3 B).
+
+    F(A) = N f A - N ln A + eps(A) is stationary at A = A(mu) when
+    f = 1/A - <dU/dmu>/(N A'(mu)): the vertex gas's pressure per vertex, beta P/N_v.
+    """
+    from forcespace.montecarlo.box import box_area, box_area_derivative
+    from forcespace.stats import block_average
+
+    p = run.params
+    d = np.asarray(run.du_dmu, dtype=float)
+    a, a_prime = box_area(p.mu_init, p.sigma), box_area_derivative(p.mu_init, p.sigma)
+    mean, err = block_average(d, 10) if d.size >= 20 else (float(d.mean()), math.nan)
+    return 1.0 / a - mean / (p.n_vertices * a_prime), abs(err / (p.n_vertices * a_prime))
 
 
 def compute_freeenergy(ctx: TaskContext) -> Result:
     """Stage 6: f(mu) and mu* at the physical N_v and sigma (f_p* calibrated later)."""
     from forcespace.freeenergy.curve import free_energy
 
-    n_v, sigma = physical_box(ctx.upstream["tile"])
+    series = ctx.upstream["tile"]
+    n_v, sigma = physical_box(series)
     params = ctx.params.replace(n_v=n_v, sigma=sigma, seed=task_seed(ctx))
+    params = params.replace(mechanical_mu=data_centred_nodes(params.mechanical_mu, series))
     return free_energy(ctx.upstream["refine"].potential, params, progress=ctx.progress)
+
+
+def data_centred_nodes(nodes: Sequence[float], series: TilingSeries) -> tuple[float, ...]:
+    """The mechanical route's nodes moved to bracket the point's own tiling-box mu.
+
+    The table's ``mechanical_mu`` gives how many nodes and their span; they are
+    centred on the data's mu (where the root lies when the theory is right; a root
+    outside the span is reported as such, never extrapolated).
+
+    >>> from types import SimpleNamespace as N
+    >>> series = N(mean_sigma=15.0, tilings=[N(area=15.0**2 * (1 / 0.5**2 - 1))])
+    >>> data_centred_nodes((0.25, 0.35, 0.45), series)
+    (0.4, 0.5, 0.6)
+    """
+    from forcespace.freeenergy.mechanical import bracketing_nodes
+
+    half = 0.5 * (max(nodes) - min(nodes))
+    return bracketing_nodes(data_mu(series, 0.0, 1.0), half, len(nodes))
+
+
+def compute_paper_route(ctx: TaskContext) -> Result:
+    """The paper's literal route to mu*, beside the corrected one (issue 13, item 5).
+
+    The bare potential V2 = -ln(g2/g2bar) (not the inverted one), the paper's
+    uniform-sampling estimator with its N_v^3 extrapolation to the physical N_v, and
+    the table's pair counting (the paper sums over i != j: ``"seed_double"``). Only the
+    estimator is forced; everything else comes from the ``[paper_route]`` table.
+    """
+    from forcespace.freeenergy.curve import free_energy
+
+    n_v, sigma = physical_box(ctx.upstream["tile"])
+    params = ctx.params.replace(
+        n_v=n_v, sigma=sigma, seed=task_seed(ctx), estimators=("paper",),
+        calibrate_with="paper", calibrate_mu=None,
+    )  # fmt: skip
+    return free_energy(ctx.upstream["potential"], params, progress=ctx.progress)
 
 
 def _calibration_index(phi: np.ndarray, sigma: np.ndarray, params: CalibrationParams) -> int:
@@ -451,22 +506,50 @@ def _calibration_index(phi: np.ndarray, sigma: np.ndarray, params: CalibrationPa
     return int(hits[0])
 
 
-def compute_calibrate(ctx: TaskContext) -> Result:
-    """Decision 13: one f_p* for the grid, every curve reweighted to it."""
+def _calibrated(
+    curves: Sequence[Any], sims: Sequence[Any], params: CalibrationParams, method: str | None
+) -> tuple[float, float, int, float, list[Any]]:
+    """(f_p*, error, calibration index, target mu, curves reweighted to f_p*)."""
     from forcespace.freeenergy.curve import calibrate_f_p_star, reweight
 
+    if params.mode == "fixed":
+        f, f_err, k, target = params.f_p_star, 0.0, -1, math.nan
+    else:
+        phi = np.array([s.phi for s in sims])
+        sigma = np.array([s.sigma for s in sims])
+        k = _calibration_index(phi, sigma, params)
+        target = sims[k].mu
+        f, f_err = calibrate_f_p_star(curves[k], target, method or curves[k].params.calibrate_with)
+    return f, f_err, k, target, [reweight(c, f) for c in curves]
+
+
+def compute_calibrate(ctx: TaskContext) -> Result:
+    """Decision 13: one f_p* for the grid, every curve reweighted to it.
+
+    The corrected route (stage ``freeenergy``) and, when it ran, the paper's literal
+    route (stage ``paper_route``) are calibrated the same way, each with its own
+    estimator, so the report can show the two side by side.
+    """
     params: CalibrationParams = ctx.params  # type: ignore[assignment]
     curves = ctx.upstream["freeenergy"]
     sims = ctx.upstream["summarize"]
     phi = np.array([s.phi for s in sims])
     sigma = np.array([s.sigma for s in sims])
-    if params.mode == "fixed":
-        f, f_err, k, target = params.f_p_star, 0.0, -1, math.nan
-    else:
-        k = _calibration_index(phi, sigma, params)
-        target = sims[k].mu
-        f, f_err = calibrate_f_p_star(curves[k], target, curves[k].params.calibrate_with)
-    at_f = [reweight(c, f) for c in curves]
+    f, f_err, k, target, at_f = _calibrated(curves, sims, params, None)
+    paper: dict[str, Any] = {}
+    if "paper_route" in ctx.upstream:
+        try:
+            fp, _, _, _, paper_at = _calibrated(ctx.upstream["paper_route"], sims, params, "paper")
+        except ForcespaceError as exc:  # the literal route may not reach the target mu
+            fp, paper_at = math.nan, []
+            paper["paper_mu_star_flag"] = (f"calibration failed: {exc}",) * len(sims)
+        if paper_at:
+            paper = dict(
+                paper_f_p_star=float(fp),
+                paper_mu_star=np.array([c.mu_star for c in paper_at]),
+                paper_mu_star_err=np.array([c.mu_star_err for c in paper_at]),
+                paper_mu_star_flag=tuple(getattr(c, "mu_star_flag", "") for c in paper_at),
+            )
     return Calibration(
         mode=params.mode, f_p_star=float(f), f_p_star_err=float(f_err),
         point_phi=float(phi[k]) if k >= 0 else math.nan,
@@ -475,7 +558,9 @@ def compute_calibrate(ctx: TaskContext) -> Result:
         mu_star=np.array([c.mu_star for c in at_f]),
         mu_star_err=np.array([c.mu_star_err for c in at_f]),
         method=at_f[0].method,
+        mu_star_flag=tuple(getattr(c, "mu_star_flag", "") for c in at_f),
         provenance=Provenance.make("calibrate", params),
+        **paper,
     )  # fmt: skip
 
 
@@ -539,9 +624,17 @@ PIPELINE: tuple[Stage, ...] = (
     Stage("correlate", "correlate", ("tile",), "point", compute_correlate),
     Stage("potential", "potential", ("correlate",), "point", compute_potential),
     Stage("refine", "refine", ("potential", "correlate", "tile"), "point", compute_refine),
-    Stage("mc", "mc", ("refine", "tile"), "point", compute_mc),
+    Stage("mc", "mc", ("refine", "tile", "correlate"), "point", compute_mc),
     Stage("freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy),
-    Stage("calibrate", "calibrate", ("freeenergy", "summarize"), "study", compute_calibrate),
+    Stage("paper_route", "paper_route", ("potential", "tile"), "point", compute_paper_route),
+    Stage(
+        "calibrate",
+        "calibrate",
+        ("freeenergy", "summarize", "paper_route"),
+        "study",
+        compute_calibrate,
+        version=2,
+    ),
     Stage(
         "rheology",
         "rheology",
@@ -557,8 +650,9 @@ REGISTRY: Mapping[str, str] = MappingProxyType(
     {
         **STAGE_PARAMS,
         "summarize": "forcespace.study.pipeline:SummaryParams",
-        "refine": "forcespace.study.pipeline:RefineParams",
+        "refine": "forcespace.montecarlo.inversion:RefineParams",
         "calibrate": "forcespace.study.pipeline:CalibrationParams",
+        "paper_route": "forcespace.freeenergy.curve:FreeEnergyParams",
     }
 )
 """Study table -> parameter class, for :func:`forcespace.study.config.load_study`."""
