@@ -1,4 +1,4 @@
-"""The inversion stage of the pipeline: off in tiny (the paper's bare V2), wired into mc and freeenergy."""
+"""The inversion stage of the pipeline: off in tiny (the bare V2), wired into mc and freeenergy."""
 
 from __future__ import annotations
 
