@@ -26,6 +26,11 @@ every sweep (tau_mu in sweeps; moves per sweep 0.1 / 1 / 2 / 4 / 8):
   0.270-0.337 against the equilibrium 0.282 +- 0.005), and the time per sweep grows
   1 : 1.1 : 1.3 : 1.8 from 1 to 8 moves, so 4 moves give the most independent
   samples per second. Moves uniform in ln A did as well as moves in mu (tau 1.2).
+* the same Gaussian at N = 3000 (1000 sweeps after 100, recorded every 10): the old
+  default left mu drifting from 0.357 to 0.186 through production (range
+  0.186-0.348, tau_mu = 31 records); the new one equilibrates mu in the tuning
+  sweeps (range 0.1856-0.1891, tau_mu = 1 record) at twice the time per sweep (a box
+  move costs a quarter of a sweep there).
 
 A box move keeps the cells and recomputes only their geometry (:func:`box_grid`)
 unless the basis or the cell size has drifted too far, and sums each pair once, so
