@@ -148,6 +148,7 @@ def collect_summary(
             calibration_phi=float(cal.point_phi),
             calibration_sigma=float(cal.point_sigma),
             calibration_target_mu=float(cal.target_mu),
+            paper_f_p_star=float(getattr(cal, "paper_f_p_star", math.nan)),
         )
         for k, point in enumerate(grid):
             hit = np.flatnonzero(
@@ -155,6 +156,12 @@ def collect_summary(
             )
             if hit.size:
                 rows[k]["mu_star"] = (float(cal.mu_star[hit[0]]), float(cal.mu_star_err[hit[0]]))
+                paper = getattr(cal, "paper_mu_star", np.zeros(0))
+                if len(paper) == len(cal.mu_star):
+                    rows[k]["mu_star_paper"] = (
+                        float(paper[hit[0]]),
+                        float(cal.paper_mu_star_err[hit[0]]),
+                    )
     if results.has("rheology") and is_complete(results.task("rheology").path):
         flow = results.load("rheology")
         scalars.update(

@@ -73,11 +73,24 @@ COLUMNS: tuple[Column, ...] = (
     Column("fit_b", "correlate", "radial fit b", "1/force scale^2"),
     Column("theta_1", "correlate", r"lobe angle $\theta_1$ [deg]", "deg"),
     Column("theta_2", "correlate", r"lobe angle $\theta_2$ [deg]", "deg"),
-    Column("mc_mu", "mc", r"$\langle\mu\rangle$ (NPT Monte Carlo)"),
+    Column("mc_mu", "mc", r"$\langle\mu\rangle$ (NPT Monte Carlo; NaN for NVT)"),
     Column("mc_energy", "mc", r"$\langle U\rangle/N_v$ (Monte Carlo)"),
     Column("mc_acceptance", "mc", "vertex acceptance (Monte Carlo)"),
+    Column("mc_g2_chi2", "mc", r"$\chi^2$/bin of the Monte Carlo $g_2$ against the data"),
+    Column("mc_g2_chi2_transposed", "mc", r"$\chi^2$/bin against the data transposed"),
+    Column("mc_n_eff_energy", "mc", "effective samples of the Monte Carlo energy"),
+    Column("mc_converged", "mc", "Monte Carlo converged (1) or flagged (0)"),
+    Column(
+        "f_p_star_implied",
+        "mc",
+        r"$f_p^*$ making the data's box the minimum of $f$",
+        "1/force scale^2",
+    ),
+    Column("refine_g2_chi2", "refine", r"$\chi^2$/bin of $g_2$ after the inversion"),
+    Column("refine_converged", "refine", r"inversion met its $\chi^2$ target (1) or not (0)"),
     Column("mu_star_raw", "freeenergy", r"$\mu^*$ at the stage's own $f_p^*$"),
-    Column("mu_star", "calibrate", r"$\mu^*$ (theory, at the grid's $f_p^*$)"),
+    Column("mu_star", "calibrate", r"$\mu^*$ (theory, corrected route, grid's $f_p^*$)"),
+    Column("mu_star_paper", "calibrate", r"$\mu^*$ (theory, the paper's literal route)"),
 )
 """Every summary column, in table order."""
 
@@ -212,10 +225,30 @@ def _from_correlate(corr: Any) -> dict[str, tuple[float, float]]:
 def _from_mc(run: Any) -> dict[str, tuple[float, float]]:
     n_v = run.final_s.shape[0] if getattr(run, "final_s", None) is not None else 1
     half = max(1, len(run.mu) // 2)  # the second half of the recorded trace
-    return {
-        "mc_mu": _mean_sem(np.asarray(run.mu)[half:]),
+    npt = getattr(run.params, "ensemble", "npt") == "npt"
+    out = {
+        "mc_mu": _mean_sem(np.asarray(run.mu)[half:]) if npt else (math.nan, math.nan),
         "mc_energy": _mean_sem(np.asarray(run.energy)[half:] / n_v),
         "mc_acceptance": (_f(run.vertex_acceptance), math.nan),
+        "mc_g2_chi2": (_f(getattr(run, "g2_chi2", math.nan)), math.nan),
+        "mc_g2_chi2_transposed": (_f(getattr(run, "g2_chi2_transposed", math.nan)), math.nan),
+        "mc_n_eff_energy": (_f(getattr(run, "n_eff_energy", math.nan)), math.nan),
+        "mc_converged": (float(bool(getattr(run, "converged", False))), math.nan),
+    }
+    if not npt and len(run.du_dmu) >= 2:
+        from forcespace.study.pipeline import implied_f_p_star
+
+        out["f_p_star_implied"] = implied_f_p_star(run)
+    return out
+
+
+def _from_refine(refined: Any) -> dict[str, tuple[float, float]]:
+    history = getattr(refined, "history", None)
+    if history is None or not hasattr(history, "chi2"):
+        return {}
+    return {
+        "refine_g2_chi2": (_f(history.chi2[history.best]), math.nan),
+        "refine_converged": (float(bool(history.converged)), math.nan),
     }
 
 
@@ -228,6 +261,7 @@ EXTRACTORS: dict[str, Callable[[Any], dict[str, tuple[float, float]]]] = {
     "tile": _from_tile,
     "correlate": _from_correlate,
     "mc": _from_mc,
+    "refine": _from_refine,
     "freeenergy": _from_freeenergy,
 }
 """Per-point stage -> function of its result giving ``{column: (value, error)}``."""
