@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -61,3 +62,15 @@ def test_plot_state_draws_one_line_per_group_and_the_reference() -> None:
         lambda fig: plot_state(_summary(), "peak_height", fig.add_subplot(), against="phi")
     )
     assert png.startswith(b"\x89PNG")
+
+
+def test_tiny_report_has_the_theory_tables_and_figure(tiny_root: Path) -> None:
+    page = (tiny_root / "report" / "index.html").read_text(encoding="utf-8")
+    assert "Theory against simulation, point by point" in page
+    assert "Theory against simulation: trends" in page
+    assert "mu* paper route" in page and "f_p* implied" in page and "d mu / d phi" in page
+    assert "g2 reproduced (chi2/bin &lt;= 2)" in page
+    assert "paper-route mu* against sigma" in page
+    figure = tiny_root / "report" / "figures" / "summary_theory_vs_simulation.png"
+    assert figure.read_bytes().startswith(b"\x89PNG")
+    assert 'data-file="figures/summary_theory_vs_simulation.png"' in page

@@ -48,7 +48,15 @@ from forcespace.report.load import StudyResults, collect_summary, open_study
 from forcespace.report.paper import PAPER_REFERENCE_LINES, PAPER_TEXT, paper_value
 from forcespace.report.summary import COLUMNS, StudySummary
 
-__all__ = ["SECTIONS", "build_report", "software_versions"]
+__all__ = [
+    "SECTIONS",
+    "THEORY_CHI2_LIMIT",
+    "build_report",
+    "software_versions",
+    "theory_table",
+    "trend",
+    "trend_table",
+]
 
 SECTIONS: tuple[tuple[str, str, str], ...] = (
     (
@@ -156,7 +164,41 @@ def _summary_figures(results: StudyResults, summary: StudySummary) -> list[Repor
             )
     figures.extend(_mc_traces(results))
     figures.extend(_g2_comparisons(results))
+    figures.extend(_theory_figure(results, summary))
     return figures
+
+
+def _theory_figure(results: StudyResults, summary: StudySummary) -> list[ReportFigure]:
+    """mu* of both routes against the simulated mu; the f_p* each point's box implies."""
+    from forcespace.plots import theory
+
+    if not summary.has("mu_sim") or not (summary.has("mu_star") or summary.has("mu_star_paper")):
+        return []
+    tasks = [t for t in results.tasks if t.stage in ("summarize", "mc", "calibrate")]
+    calibrate = [t for t in tasks if t.stage == "calibrate"]
+
+    def draw(fig: Any) -> None:
+        left, right = fig.subplots(1, 2)
+        theory.plot_theory_vs_simulation(summary, ax=left)
+        theory.plot_implied_f_p_star(summary, ax=right)
+
+    return [
+        ReportFigure(
+            id="summary_theory_vs_simulation",
+            title="Theory against simulation: mu* (both routes) against simulated mu; "
+            "f_p* implied by each point's box",
+            section="calibrate",
+            png=render_png(draw, (10.4, 4.0)),
+            stage="calibrate",
+            keys=tuple(t.key for t in tasks),
+            params=(calibrate or tasks)[0].params.canonical_json(),
+            paper="The test the paper proposes: mu*(phi, sigma) from the vertex gas's free "
+            "energy at one f_p* should match the simulated mu at every point (Fig. 3). A "
+            "single f_p* can only do so if the f_p* implied by every point's own box is the "
+            "same.",
+            table=theory_table(summary, _theory_flags(results, summary)),
+        )
+    ]
 
 
 def _mc_traces(results: StudyResults) -> list[ReportFigure]:
@@ -309,6 +351,162 @@ def _trend(summary: StudySummary, column: str) -> str:
     return f"falls in {falls} of {total} phi rows"
 
 
+THEORY_CHI2_LIMIT = 2.0
+"""chi2 per bin of the Monte Carlo g2 against the data above which g2 is not reproduced."""
+
+_SIGNS = {1: "rises", -1: "falls", 0: "flat"}
+
+
+def trend(x: np.ndarray, y: np.ndarray) -> str:
+    """Sign of dy/dx from the lowest to the highest x, and whether every step agrees.
+
+    ``"falls (every step)"``, ``"rises (2 of 3 steps)"``, ...; ``"n/a"`` with fewer than
+    two points or a NaN at either end; a NaN in between leaves the steps ``"n/a"``.
+
+    >>> trend(np.array([1.0, 10.0, 100.0]), np.array([0.5, 0.4, 0.3]))
+    'falls (every step)'
+    >>> trend(np.array([1.0, 10.0, 100.0]), np.array([0.5, 0.6, 0.3]))
+    'falls (1 of 2 steps)'
+    >>> trend(np.array([1.0, 10.0]), np.array([np.nan, 0.3]))
+    'n/a'
+    """
+    order = np.argsort(np.asarray(x, dtype=float))
+    y = np.asarray(y, dtype=float)[order]
+    if y.size < 2 or not np.all(np.isfinite(y[[0, -1]])):
+        return "n/a"
+    sign = int(np.sign(y[-1] - y[0]))
+    if not np.all(np.isfinite(y)):
+        return f"{_SIGNS[sign]} (steps n/a)"
+    steps = np.sign(np.diff(y)).astype(int)
+    agree = int(np.sum(steps == sign))
+    if agree == steps.size:
+        return f"{_SIGNS[sign]} (every step)"
+    return f"{_SIGNS[sign]} ({agree} of {steps.size} steps)"
+
+
+_TREND_ROUTES: tuple[tuple[str, str], ...] = (
+    ("mu_sim", "simulation"),
+    ("mu_star", "theory, corrected route"),
+    ("mu_star_paper", "theory, paper's route"),
+)
+
+
+def trend_table(summary: StudySummary) -> Table:
+    """d mu/d sigma at each phi and d mu/d phi at each sigma: simulation and both routes.
+
+    A theory cell whose direction differs from the simulation's is flagged (red).
+    """
+    rows: list[tuple[Any, ...]] = []
+    flagged: set[tuple[int, int]] = set()
+    for along, fixed_name, fixed, moving in (
+        ("sigma", "phi", summary.phi, summary.sigma),
+        ("phi", "sigma", summary.sigma, summary.phi),
+    ):
+        for value in np.unique(fixed):
+            idx = np.flatnonzero(fixed == value)
+            cells = [trend(moving[idx], summary.column(c)[0][idx]) for c, _ in _TREND_ROUTES]
+            sim = cells[0].split(" ")[0]
+            for j, cell in enumerate(cells[1:], start=3):
+                if sim != "n/a" and cell != "n/a" and cell.split(" ")[0] != sim:
+                    flagged.add((len(rows), j))
+            rows.append((f"d mu / d {along}", f"{fixed_name} = {value:g}", *cells))
+    return Table(
+        ("derivative", "at", *(label for _, label in _TREND_ROUTES)),
+        tuple(rows),
+        frozenset(flagged),
+    )
+
+
+def _pm(value: float, error: float) -> str:
+    """``"0.312 +- 0.004"``; ``"n/a"`` for NaN (the error left off when NaN)."""
+    if not np.isfinite(value):
+        return "n/a"
+    return f"{value:.4g}" if not np.isfinite(error) else f"{value:.4g} +- {error:.2g}"
+
+
+def _theory_flags(results: StudyResults, summary: StudySummary) -> list[tuple[str, str]] | None:
+    """Per point, the calibrate stage's (corrected route, paper route) flags; None if absent."""
+    if not results.has("calibrate") or not is_complete(results.task("calibrate").path):
+        return None
+    cal = results.load("calibrate")
+    own = tuple(getattr(cal, "mu_star_flag", ()))
+    paper = tuple(getattr(cal, "paper_mu_star_flag", ()))
+    out = []
+    for phi, sigma in zip(summary.phi, summary.sigma):
+        hit = np.flatnonzero(np.isclose(cal.phi, phi) & np.isclose(cal.sigma, sigma))
+        k = int(hit[0]) if hit.size else -1
+        out.append(
+            (
+                own[k] if 0 <= k < len(own) else "",
+                paper[k] if 0 <= k < len(paper) else "",
+            )
+        )
+    return out
+
+
+def theory_table(summary: StudySummary, flags: list[tuple[str, str]] | None = None) -> Table:
+    """Theory against simulation, point by point, with untrustworthy cells flagged.
+
+    ``flags`` are the calibrate stage's per-point ``(mu_star_flag, paper_mu_star_flag)``
+    ("" = fine). Flagged (red): a mu* with a flag, a Monte Carlo g2 chi2/bin above
+    :data:`THEORY_CHI2_LIMIT`, a Monte Carlo run that did not converge.
+    """
+    columns = (
+        "phi",
+        "sigma",
+        "mu sim",
+        "mu* corrected",
+        "flag (corrected)",
+        "mu* paper route",
+        "flag (paper)",
+        "MC g2 chi2/bin",
+        "MC converged",
+        "f_p* implied",
+    )
+    mu, mu_err = summary.column("mu_sim")
+    own, own_err = summary.column("mu_star")
+    paper, paper_err = summary.column("mu_star_paper")
+    chi2 = summary.column("mc_g2_chi2")[0]
+    converged = summary.column("mc_converged")[0]
+    fp, fp_err = summary.column("f_p_star_implied")
+    rows: list[tuple[Any, ...]] = []
+    flagged: set[tuple[int, int]] = set()
+    for k in range(summary.n_points):
+        own_flag, paper_flag = flags[k] if flags is not None else ("", "")
+        conv = "n/a" if not np.isfinite(converged[k]) else ("yes" if converged[k] else "no")
+        rows.append(
+            (
+                summary.phi[k],
+                summary.sigma[k],
+                _pm(mu[k], mu_err[k]),
+                _pm(own[k], own_err[k]),
+                own_flag,
+                _pm(paper[k], paper_err[k]),
+                paper_flag,
+                chi2[k] if np.isfinite(chi2[k]) else "n/a",
+                conv,
+                _pm(fp[k], fp_err[k]),
+            )
+        )
+        if own_flag:
+            flagged.update({(k, 3), (k, 4)})
+        if paper_flag:
+            flagged.update({(k, 5), (k, 6)})
+        if np.isfinite(chi2[k]) and chi2[k] > THEORY_CHI2_LIMIT:
+            flagged.add((k, 7))
+        if conv == "no":
+            flagged.add((k, 8))
+    return Table(columns, tuple(rows), frozenset(flagged))
+
+
+def _g2_reproduced(summary: StudySummary) -> str:
+    chi2 = summary.column("mc_g2_chi2")[0]
+    finite_chi2 = chi2[np.isfinite(chi2)]
+    if finite_chi2.size == 0:
+        return "n/a (no chi2 recorded)"
+    return f"{int(np.sum(finite_chi2 <= THEORY_CHI2_LIMIT))} of {finite_chi2.size} points"
+
+
 def comparison_table(summary: StudySummary) -> Table:
     """The study's headline numbers beside the paper's (METHODS.md section 8)."""
     p_script = summary.column("p_script")[0]
@@ -348,6 +546,18 @@ def comparison_table(summary: StudySummary) -> Table:
         ),
         ("simulated mu against sigma", _trend(summary, "mu_sim"), "falls", "Fig. 3"),
         ("theory mu* against sigma", _trend(summary, "mu_star"), "falls", "Fig. 3"),
+        (
+            "paper-route mu* against sigma",
+            _trend(summary, "mu_star_paper"),
+            "falls",
+            "Fig. 3; bare V2, uniform sampling, N_v^3",
+        ),
+        (
+            f"g2 reproduced (chi2/bin <= {THEORY_CHI2_LIMIT:g})",
+            _g2_reproduced(summary),
+            "all",
+            "Monte Carlo g2 against the data's, at the data's box",
+        ),
     ]
     hit = np.flatnonzero(np.isclose(summary.phi, 0.76) & np.isclose(summary.sigma, 10.0))
     if hit.size:
@@ -484,11 +694,38 @@ def build_report(
         study_text=results.study_file.read_text(encoding="utf-8"),
         versions=software_versions(),
         comparison=comparison_table(summary),
+        tables=_theory_tables(results, summary),
     )
     index = out / "index.html"
     _write_text(index, page)
     report(progress, 3, 3, f"{len(unique)} figures")
     return index
+
+
+def _theory_tables(results: StudyResults, summary: StudySummary) -> list[tuple[str, str, Table]]:
+    """The page's "theory against simulation" tables (point by point; trends)."""
+    if not summary.has("mu_sim"):
+        return []
+    return [
+        (
+            "Theory against simulation, point by point",
+            "The test the paper proposes: at every grid point the theory's mu* (corrected "
+            "route: inverted potential and mechanical estimator; the paper's literal route: "
+            "bare V2, uniform sampling, N_v^3) beside the simulated mu, with standard errors. "
+            f"Red: a mu* the calibration flags, a Monte Carlo g2 with chi2/bin above "
+            f"{THEORY_CHI2_LIMIT:g} against the data, a Monte Carlo run not converged. "
+            "f_p* implied: the f_p* for which the point's own box is the free-energy "
+            "minimum; one f_p* can only track mu if it is the same at every point.",
+            theory_table(summary, _theory_flags(results, summary)),
+        ),
+        (
+            "Theory against simulation: trends",
+            "Direction of mu from the lowest to the highest sigma at each phi, and from the "
+            "lowest to the highest phi at each sigma, and how many steps agree. Red: a "
+            "theory route whose direction differs from the simulation's.",
+            trend_table(summary),
+        ),
+    ]
 
 
 def finite_columns(summary: StudySummary) -> list[str]:

@@ -62,10 +62,15 @@ DPI = 90
 
 @dataclasses.dataclass(frozen=True)
 class Table:
-    """A small table: column names and rows of plain values."""
+    """A small table: column names and rows of plain values.
+
+    ``flagged`` holds the ``(row, column)`` indices of cells the report shows in red
+    (a value not to be trusted: a flagged mu*, a g2 not reproduced, an unconverged run).
+    """
 
     columns: tuple[str, ...]
     rows: tuple[tuple[Any, ...], ...]
+    flagged: frozenset[tuple[int, int]] = frozenset()
 
 
 @dataclasses.dataclass(frozen=True)

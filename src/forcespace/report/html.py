@@ -31,6 +31,7 @@ td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
 th{background:#f3f3f3}
 pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.8em}
 details{font-size:.8em}
+td.flag{color:#b00000;background:#ffe5e5;font-weight:600}
 """
 
 
@@ -49,10 +50,21 @@ def format_value(value: Any) -> str:
     return html.escape(str(value))
 
 
+def _cell(value: Any, flagged: bool) -> str:
+    return (
+        f'<td class="flag">{format_value(value)}</td>'
+        if flagged
+        else f"<td>{format_value(value)}</td>"
+    )
+
+
 def _table(table: Table) -> str:
+    """One table; cells in ``table.flagged`` get ``class="flag"`` (shown in red)."""
     head = "".join(f"<th>{html.escape(c)}</th>" for c in table.columns)
+    flagged = getattr(table, "flagged", frozenset())
     body = "".join(
-        "<tr>" + "".join(f"<td>{format_value(v)}</td>" for v in row) + "</tr>" for row in table.rows
+        "<tr>" + "".join(_cell(v, (i, j) in flagged) for j, v in enumerate(row)) + "</tr>"
+        for i, row in enumerate(table.rows)
     )
     return f"<table><tr>{head}</tr>{body}</table>"
 
@@ -86,8 +98,13 @@ def render_html(
     versions: Mapping[str, str],
     notes: Sequence[str] = (),
     comparison: Table | None = None,
+    tables: Sequence[tuple[str, str, Table]] = (),
 ) -> str:
-    """The whole page; ``sections`` are ``(heading, intro, figures)``."""
+    """The whole page; ``sections`` are ``(heading, intro, figures)``.
+
+    ``tables`` are ``(heading, intro, table)`` drawn after the comparison with the
+    paper (e.g. the theory against the simulation, point by point).
+    """
     parts = [
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
         f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
@@ -101,6 +118,11 @@ def render_html(
     if comparison is not None:
         parts.append("<h2>This study against the paper</h2>")
         parts.append(_table(comparison))
+    for heading, intro, table in tables:
+        parts.append(f"<h2>{html.escape(heading)}</h2>")
+        if intro:
+            parts.append(f"<p>{html.escape(intro)}</p>")
+        parts.append(_table(table))
     for heading, intro, figures in sections:
         if not figures:
             continue
