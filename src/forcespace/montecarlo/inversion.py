@@ -93,6 +93,7 @@ class RefineParams(Params):
     rebin: int = 2  # comparison bins: the g2 bins merged rebin x rebin
     min_counts: int = 20  # data pairs a comparison bin needs
     max_step: float = 1.0  # largest |Delta lambda| of one update [kT]
+    backtrack: bool = False  # take back (halved) a step that raised the chi2
     pmf_start: bool = True  # start from -ln g2 on the matched range (False: from V2)
     core: str = "hard_disk"  # inside r_min: "hard_disk" (diameter r_min) or "paper" (V2 + V_HC)
     jump_fraction: float = 0.5  # jump moves per vertex and sweep (see MonteCarloParams)
@@ -421,7 +422,7 @@ def invert_potential(
         if chi2 <= params.chi2_target or k == params.n_iterations:
             steps.append(0.0)
             break
-        if chi2 > WORSE * accepted_chi2 and last_step is not None:
+        if params.backtrack and chi2 > WORSE * accepted_chi2 and last_step is not None:
             # the last step made it worse: take it back, halved
             last_step = 0.5 * last_step
             delta = last_step
