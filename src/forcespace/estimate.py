@@ -609,6 +609,26 @@ def estimate_study(
         StageCost("correlate", n_points, sum(corr), f"{frames} frames, N_v ~ {n_v[0]:.0f}")
     )
     costs.append(StageCost("potential", n_points, n_points * rates.potential_s, "inversions"))
+    refine_each = np.zeros(n_points)
+    if "refine" in study.params:
+        rp = study.params_for("refine")
+        if rp.n_iterations > 0:
+            # each sampled potential: a Monte Carlo run (jump moves cost about a sweep
+            # per vertex moved) and the pair counts of its saved frames
+            runs = rp.n_iterations + 1
+            sweeps = (rp.n_sweeps + rp.n_tune_sweeps) * (1.0 + rp.jump_fraction)
+            refine_each = np.array([
+                runs * (sweeps * rates.mc_sweep(v) + rp.n_saved_frames * rates.correlate_frame(v))
+                for v in n_v
+            ])  # fmt: skip
+            costs.append(
+                StageCost(
+                    "refine",
+                    n_points,
+                    float(refine_each.sum()),
+                    f"at most {runs} runs of {rp.n_sweeps + rp.n_tune_sweeps} sweeps",
+                )
+            )
     mc_each = np.zeros(n_points)
     if "mc" in study.params:
         mc = study.params_for("mc")
@@ -641,14 +661,31 @@ def estimate_study(
                 f"{sweeps} sweeps + {evals:.3g} N_v-weighted evaluations",
             )
         )
+    paper_each = np.zeros(n_points)
+    if "paper_route" in study.params:
+        pr = study.params_for("paper_route")
+        evals = len(pr.mu_grid) * sum(
+            m * (v / rates.energy_eval_n_v) ** PAIR_EXPONENT
+            for v, m in zip(pr.paper_n_v, pr.paper_n_mc)
+        )
+        paper_each = np.full(n_points, evals * rates.energy_eval_s)
+        costs.append(
+            StageCost(
+                "paper_route",
+                n_points,
+                float(paper_each.sum()),
+                f"{evals:.3g} N_v-weighted evaluations (the paper's estimator)",
+            )
+        )
     calibrate_s, rheology_s = 1.0, 2.0
     costs.append(StageCost("calibrate", 1, calibrate_s, "reweighting"))
     costs.append(StageCost("rheology", 1, rheology_s, "flow diagram"))
     points = tuple(
         PointTasks(
             priority=priority[k], simulate=tuple(sim_task_s[k]), tile=tile_each[k],
-            summarize=summarize_s, correlate=corr[k], potential=rates.potential_s,
-            mc=float(mc_each[k]), freeenergy=float(fe_each[k]),
+            summarize=summarize_s, correlate=corr[k],
+            potential=rates.potential_s + float(refine_each[k]),
+            mc=float(mc_each[k]), freeenergy=float(fe_each[k] + paper_each[k]),
         )
         for k, point in enumerate(grid)
     )  # fmt: skip
