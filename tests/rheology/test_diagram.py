@@ -136,3 +136,13 @@ def test_bootstrap_errors_scale_with_mu_errors() -> None:
     # halving the errors of mu* about halves the errors of the roots (linear propagation)
     ratio = full.dst_roots_err[has] / half.dst_roots_err[has]
     assert np.all((ratio > 1.4) & (ratio < 2.8)), ratio
+
+
+def test_mu_c_missing_at_its_point_errors_or_takes_the_lowest_mu_star() -> None:
+    phi, sigma = np.array([0.76, 0.8]), np.array([10.0, 100.0])
+    mu = np.array([[0.45, 0.40], [0.38, np.nan]])  # no theory mu* at (0.80, 100)
+    with pytest.raises(ParameterError, match="mu_c_missing"):
+        flow_diagram(phi, sigma, mu)
+    fd = flow_diagram(phi, sigma, mu, params=RheologyParams(mu_c_missing="lowest"))
+    assert fd.mu_c == 0.38 and "lowest" in fd.mu_c_source
+    assert flow_diagram(phi, sigma, np.nan_to_num(mu, nan=0.3)).mu_c_source.startswith("mu*(")

@@ -75,6 +75,10 @@ class RheologyParams(Params):
     mu_c: float | None = None  # jamming friction coefficient; None: mu*(mu_c_phi, mu_c_sigma)
     mu_c_phi: float = 0.80  # phi of the state that defines mu_c [1]
     mu_c_sigma: float = 100.0  # sigma of the state that defines mu_c [sigma0]
+    # when the theory has no mu* at (mu_c_phi, mu_c_sigma): "error" stops the stage;
+    # "lowest" takes the lowest finite mu* of the grid (the analogue of the SI's "lowest
+    # value observed"), recorded in FlowDiagram.mu_c_source
+    mu_c_missing: Literal["error", "lowest"] = "error"
     eta_prefactor: float | None = None  # K [eta0]; None: fitted to eta_sim, else 1
     mu_c_simulation: float | None = None  # mu_c for eta_sim vs mu_sim; None: min(mu_sim)
     interpolant: Literal["pchip", "spline"] = "pchip"  # smooth curve in ln sigma
@@ -94,6 +98,7 @@ class RheologyParams(Params):
             require_range("mu_c_simulation", self.mu_c_simulation, 0.0, 1.0, lo_open=True)
         require_range("mu_c_phi", self.mu_c_phi, 0.0, 0.9, lo_open=True, hi_open=True)
         require_positive("mu_c_sigma", self.mu_c_sigma)
+        require_choice("mu_c_missing", self.mu_c_missing, ("error", "lowest"))
         if self.eta_prefactor is not None:
             require_positive("eta_prefactor", self.eta_prefactor)
         require_range("n_fine", self.n_fine, 16, None)
@@ -147,6 +152,7 @@ class FlowDiagram(Result):
     dst_roots_sim: FloatArray | None = None
     phi_dst_sim: float | None = None
     mu_c_simulation: float | None = None  # mu_c of the eta_sim vs mu_sim relation
+    mu_c_source: str = ""  # where mu_c came from (given, the grid point, the lowest mu*)
     sim_law_prefactor: float | None = None  # K of eta_sim = K mu_sim (mu_sim - mu_c_sim)^-2
     # --- Wyart-Cates fit ---------------------------------------------------------
     wyart_cates: WyartCates | None = None
@@ -179,20 +185,31 @@ def _axis(name: str, value: ArrayLike, lo: float, hi: float) -> FloatArray:
     return arr
 
 
+def mu_c_at_point(
+    phi: FloatArray, sigma: FloatArray, mu_star: FloatArray, params: RheologyParams
+) -> float:
+    """mu*(mu_c_phi, mu_c_sigma) on the grid, NaN where the grid has none."""
+    i = np.flatnonzero(np.isclose(phi, params.mu_c_phi, rtol=0, atol=1e-9))
+    j = np.flatnonzero(np.isclose(sigma, params.mu_c_sigma, rtol=1e-9))
+    return float(mu_star[i[0], j[0]]) if i.size and j.size else math.nan
+
+
 def select_mu_c(
     phi: FloatArray, sigma: FloatArray, mu_star: FloatArray, params: RheologyParams
 ) -> float:
     """mu_c = params.mu_c, or mu*(mu_c_phi, mu_c_sigma) read from the grid (decision 13)."""
     if params.mu_c is not None:
         return params.mu_c
-    i = np.flatnonzero(np.isclose(phi, params.mu_c_phi, rtol=0, atol=1e-9))
-    j = np.flatnonzero(np.isclose(sigma, params.mu_c_sigma, rtol=1e-9))
-    if i.size == 0 or j.size == 0 or not np.isfinite(mu_star[i[0], j[0]]):
+    at_point = mu_c_at_point(phi, sigma, mu_star, params)
+    if not math.isfinite(at_point) and params.mu_c_missing == "lowest":
+        if np.any(np.isfinite(mu_star)):
+            return float(np.nanmin(mu_star))
+    if not math.isfinite(at_point):
         raise ParameterError(
             f"mu_c: the grid has no mu* at (phi={params.mu_c_phi}, sigma={params.mu_c_sigma}); "
-            "give mu_c explicitly"
+            "give mu_c explicitly (or mu_c_missing = \"lowest\")"
         )
-    return float(mu_star[i[0], j[0]])
+    return at_point
 
 
 def _phi_threshold(phi: FloatArray, max_slope: FloatArray) -> float:
@@ -321,6 +338,12 @@ def flow_diagram(
     fr_e = _grid("frictional_fraction_err", frictional_fraction_err, shape)
 
     mu_c = select_mu_c(phi_a, sig_a, mu, params)
+    if params.mu_c is not None:
+        mu_c_source = "given"
+    elif mu_c == mu_c_at_point(phi_a, sig_a, mu, params):
+        mu_c_source = f"mu*({params.mu_c_phi}, {params.mu_c_sigma})"
+    else:
+        mu_c_source = "lowest finite mu* of the grid (none at the mu_c point)"
     unit_law = make_law(params.law, mu_c, 1.0)
     if params.eta_prefactor is not None or params.law == "boyer":
         k = params.eta_prefactor or 1.0
@@ -358,6 +381,7 @@ def flow_diagram(
         mu_star=mu,
         mu_star_err=mu_err,
         mu_c=mu_c,
+        mu_c_source=mu_c_source,
         eta_prefactor=float(k),
         eta=eta_grid,
         jammed=np.asarray(mu <= mu_c),
