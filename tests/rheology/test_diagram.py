@@ -146,3 +146,12 @@ def test_mu_c_missing_at_its_point_errors_or_takes_the_lowest_mu_star() -> None:
     fd = flow_diagram(phi, sigma, mu, params=RheologyParams(mu_c_missing="lowest"))
     assert fd.mu_c == 0.38 and "lowest" in fd.mu_c_source
     assert flow_diagram(phi, sigma, np.nan_to_num(mu, nan=0.3)).mu_c_source.startswith("mu*(")
+
+
+def test_unknown_mu_star_is_not_jammed() -> None:
+    """A NaN mu* (the theory found no minimum) gives NaN viscosity, not a jammed state."""
+    phi, sigma = np.array([0.72, 0.74, 0.76]), np.array([1.0, 10.0, 100.0])
+    mu = np.array([[np.nan, np.nan, np.nan], [0.68, 0.66, np.nan], [np.nan, 0.47, np.nan]])
+    fd = flow_diagram(phi, sigma, mu, params=RheologyParams(mu_c_missing="lowest"))
+    assert np.isnan(fd.eta[0]).all() and np.isfinite(fd.eta[1, :2]).all()
+    assert np.isnan(fd.phi_dst)  # one usable row, below the DST slope: no threshold

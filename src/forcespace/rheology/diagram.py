@@ -207,13 +207,24 @@ def select_mu_c(
     if not math.isfinite(at_point):
         raise ParameterError(
             f"mu_c: the grid has no mu* at (phi={params.mu_c_phi}, sigma={params.mu_c_sigma}); "
-            "give mu_c explicitly (or mu_c_missing = \"lowest\")"
+            'give mu_c explicitly (or mu_c_missing = "lowest")'
         )
     return at_point
 
 
-def _phi_threshold(phi: FloatArray, max_slope: FloatArray) -> float:
-    """Smallest phi where max_slope reaches 1 (linear interpolation between grid phis)."""
+def _phi_threshold(
+    phi: FloatArray, max_slope: FloatArray, usable: NDArray[np.bool_] | None = None
+) -> float:
+    """Smallest phi where max_slope reaches 1 (linear interpolation between grid phis).
+
+    A row whose max_slope is not finite counts as past DST (it jams), unless
+    ``usable`` marks it as unknown (too few mu* to draw a curve): such rows are left
+    out, and with no usable row the threshold is NaN.
+    """
+    if usable is not None:
+        phi, max_slope = phi[usable], max_slope[usable]
+        if phi.size == 0:
+            return math.nan
     g = np.where(np.isfinite(max_slope), max_slope, np.inf) - 1.0
     if g[0] >= 0:
         return float(phi[0])
@@ -361,12 +372,12 @@ def flow_diagram(
     slope_fine = unit_law.dlneta_dmu(mu_fine) * dmu_fine
     dst_region = np.nan_to_num(slope_fine, nan=-np.inf) > 1.0
     max_slope = _row_max(slope_fine)
-    phi_dst = _phi_threshold(phi_a, max_slope)
+    phi_dst = _phi_threshold(phi_a, max_slope, np.isfinite(mu).sum(axis=1) >= 2)
     roots_err, phi_dst_err, roots_same = _bootstrap(
         phi_a, sig_a, mu, mu_err, x_fine, unit_law, params, roots, phi_dst
     )
     eta_fine = law.eta(mu_fine) * scale
-    eta_grid = law.eta(mu) * scale
+    eta_grid = np.where(np.isnan(mu), np.nan, law.eta(mu) * scale)  # unknown, not jammed
 
     out: dict[str, object] = {}
     if eta_s is not None:
