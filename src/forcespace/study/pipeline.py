@@ -624,7 +624,7 @@ PIPELINE: tuple[Stage, ...] = (
     Stage("correlate", "correlate", ("tile",), "point", compute_correlate),
     Stage("potential", "potential", ("correlate",), "point", compute_potential),
     Stage("refine", "refine", ("potential", "correlate", "tile"), "point", compute_refine),
-    Stage("mc", "mc", ("refine", "tile", "correlate"), "point", compute_mc),
+    Stage("mc", "mc", ("refine", "tile", "correlate"), "point", compute_mc, version=2),
     Stage("freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy),
     Stage("paper_route", "paper_route", ("potential", "tile"), "point", compute_paper_route),
     Stage(
@@ -641,6 +641,7 @@ PIPELINE: tuple[Stage, ...] = (
         ("calibrate", "summarize"),
         "study",
         compute_rheology,
+        version=2,
         check=check_rheology_grid,
     ),
 )
