@@ -15,7 +15,7 @@ from pathlib import Path
 from forcespace.commands._config import keep_study_file
 
 NAME = "demo"
-HELP = "run the built-in demo study end to end (about 7 minutes on 2 cores) and build its report"
+HELP = "run the built-in demo study end to end (10-17 minutes on 2 cores) and build its report"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
