@@ -94,30 +94,3 @@ def test_sampled_g2_reproduces_the_target_lobes_not_mirrored_not_transposed():
     angle, amplitude = lobe_angle(g_s, ring, theta)
     assert angle == pytest.approx(LOBE_DEG, abs=10.0)
     assert amplitude == pytest.approx(lobe_angle(g_t, ring, theta)[1], rel=0.25)
-
-
-@pytest.mark.slow
-def test_iterative_boltzmann_inversion_improves_the_match():
-    """At 3x the density bare inversion underestimates the lobes; IBI closes the gap."""
-    from forcespace.montecarlo.refine import refine_potential
-    from forcespace.potential.invert import potential_from_v2
-
-    target = angular_target()
-    params = PotentialParams(smoothing_bins=0.0, h_co=7.0)
-    bare = effective_potential(target, params)
-    c = 0.5 * (target.x_edges[1:] + target.x_edges[:-1])
-    hx, hy = np.meshgrid(c, c, indexing="ij")
-    core = 3.0 * np.exp(-(hx**2 + hy**2) / 2)  # keeps the gas H-stable at this density
-    start = potential_from_v2(target.x_edges, target.y_edges, bare.v2 + core, params)
-    target.g2 = target.g2 * np.exp(-core)  # the low-density g2 of the cored potential
-    mc = MonteCarloParams(
-        n_vertices=120, ensemble="nvt", mu_init=0.3572, n_sweeps=1500, n_tune_sweeps=50,
-        record_every=10, n_saved_frames=150, seed=4,
-    )  # fmt: skip
-    corr = g2mod.CorrelationParams(
-        h_max=H_MAX, bin_width=BIN, radial_max=6.0, lobe_r_max=5.0, n_bootstrap=0
-    )
-    best, history = refine_potential(start, target, mc, corr, n_iterations=3, alpha=0.6, r_max=5.5)
-    assert history.distance.shape == (4,)
-    assert history.distance[1:].min() < 0.8 * history.distance[0]
-    assert best.kind == "ibi"

@@ -5,7 +5,8 @@
   brute-force :func:`total_energy_reference`;
 * ``sample``: :func:`monte_carlo`, :class:`MonteCarloParams`, :class:`MonteCarloRun`;
 * ``compare``: the sampled g2 against the target g2;
-* ``refine``: iterative Boltzmann inversion (:func:`refine_potential`).
+* ``inversion``: g2 -> the pair potential that reproduces it, by inverse Monte Carlo or
+  IBI (:func:`invert_potential`, METHODS.md 11).
 """
 
 from forcespace.montecarlo.box import (
@@ -17,22 +18,23 @@ from forcespace.montecarlo.box import (
 )
 from forcespace.montecarlo.compare import G2Comparison, compare_g2, sampled_pair_correlation
 from forcespace.montecarlo.energy import du_dmu, total_energy, total_energy_reference
-from forcespace.montecarlo.refine import RefinementHistory, refine_potential
+from forcespace.montecarlo.inversion import InversionHistory, RefineParams, invert_potential
 from forcespace.montecarlo.sample import MonteCarloParams, MonteCarloRun, monte_carlo
 
 __all__ = [
     "G2Comparison",
+    "InversionHistory",
     "MonteCarloParams",
     "MonteCarloRun",
-    "RefinementHistory",
+    "RefineParams",
     "box_area",
     "box_area_derivative",
     "box_derivative_map",
     "compare_g2",
     "du_dmu",
+    "invert_potential",
     "monte_carlo",
     "mu_of_area",
-    "refine_potential",
     "sampled_pair_correlation",
     "tiling_box",
     "total_energy",
