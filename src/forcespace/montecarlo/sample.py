@@ -206,6 +206,10 @@ class MonteCarloRun(Result):
     g2_chi2_transposed: float = math.nan
     g2_chi2_mirrored: float = math.nan
     jump_acceptance: float = math.nan  # acceptance of the jump moves (NaN: none made)
+    # a second chain from another start (the study's mc stage: a random gas beside the
+    # data's own vertices): z of the difference of the two mean energies per vertex,
+    # each with its autocorrelation-corrected error (|z| > 3: the chains disagree)
+    starts_energy_z: float = math.nan
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     def frames(self) -> list[HeightFrame]:
@@ -251,6 +255,30 @@ def drift_z(x: np.ndarray) -> float:
     if var <= 0.0:
         return 0.0 if diff == 0.0 else math.copysign(math.inf, diff)
     return diff / math.sqrt(var)
+
+
+def mean_energy_z(a: np.ndarray, b: np.ndarray) -> float:
+    """z of the difference of two chains' mean energies, errors from their own tau.
+
+    Each chain's standard error is sqrt(g Var/n) with g its statistical inefficiency
+    (forcespace.stats); NaN when either error is undefined.
+
+    >>> rng = np.random.default_rng(0)
+    >>> abs(mean_energy_z(rng.normal(size=500), rng.normal(size=500))) < 3
+    True
+    """
+    errs = []
+    for x in (a, b):
+        x = np.asarray(x, dtype=float)
+        g = inefficiency(x)
+        if x.size < 2 or not math.isfinite(g):
+            return math.nan
+        errs.append(float(np.var(x, ddof=1)) * g / x.size)
+    total = math.sqrt(errs[0] + errs[1])
+    diff = float(np.mean(a) - np.mean(b))
+    if total == 0.0:
+        return 0.0 if diff == 0.0 else math.copysign(math.inf, diff)
+    return diff / total
 
 
 def sampling_diagnostics(

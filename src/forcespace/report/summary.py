@@ -80,6 +80,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("mc_g2_chi2_transposed", "mc", r"$\chi^2$/bin against the data transposed"),
     Column("mc_n_eff_energy", "mc", "effective samples of the Monte Carlo energy"),
     Column("mc_converged", "mc", "Monte Carlo converged (1) or flagged (0)"),
+    Column("mc_starts_z", "mc", "z of the energy between two starts (data, random gas)"),
     Column(
         "f_p_star_implied",
         "mc",
@@ -234,6 +235,7 @@ def _from_mc(run: Any) -> dict[str, tuple[float, float]]:
         "mc_g2_chi2_transposed": (_f(getattr(run, "g2_chi2_transposed", math.nan)), math.nan),
         "mc_n_eff_energy": (_f(getattr(run, "n_eff_energy", math.nan)), math.nan),
         "mc_converged": (float(bool(getattr(run, "converged", False))), math.nan),
+        "mc_starts_z": (_f(getattr(run, "starts_energy_z", math.nan)), math.nan),
     }
     if not npt and len(run.du_dmu) >= 2:
         from forcespace.study.pipeline import implied_f_p_star

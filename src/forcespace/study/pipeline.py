@@ -405,21 +405,28 @@ def compute_mc(ctx: TaskContext) -> Result:
     """Stage 5: Monte Carlo of the vertex gas at the data's own box (the paper's Fig. 2c test).
 
     N_v, sigma_box and mu are the point's (the mean tiling area); the chain starts from
-    the data's own vertices. With ``ensemble = "nvt"`` it samples the gas at the data's
-    density, the fair comparison of g2: the run's ``g2_chi2`` against the point's g2
-    (the comparison bins of :class:`~forcespace.montecarlo.inversion.RefineParams`'
-    defaults) and its <dU/dmu> (the f_p* that makes the data's box the free-energy
-    minimum, :func:`implied_f_p_star`) are what the report shows per point.
+    the data's own vertices, and a second chain from a random gas gives
+    ``starts_energy_z`` (do two starts agree?). With ``ensemble = "nvt"`` it samples
+    the gas at the data's density, the fair comparison of g2. The report shows per
+    point the run's ``g2_chi2`` against the point's g2 (on the comparison bins of the
+    RefineParams defaults) and the f_p* that makes the data's box the free-energy
+    minimum (:func:`implied_f_p_star`, from its <dU/dmu>).
     """
     from forcespace.montecarlo.compare import comparison_bins, sampled_g2_chi2
     from forcespace.montecarlo.inversion import RefineParams, data_configuration
-    from forcespace.montecarlo.sample import monte_carlo
+    from forcespace.montecarlo.sample import mean_energy_z, monte_carlo
 
     series = ctx.upstream["tile"]
     seed = task_seed(ctx)
     params = data_box_mc(series, ctx.params).replace(seed=seed)
     start = data_configuration(series.tilings, params.n_vertices, seed)
-    run = monte_carlo(ctx.upstream["refine"].potential, params, ctx.progress, initial_s=start)
+    potential = ctx.upstream["refine"].potential
+    run = monte_carlo(potential, params, ctx.progress, initial_s=start)
+    other = monte_carlo(potential, params.replace(seed=seed + 1, n_saved_frames=0))
+    run = dataclasses.replace(
+        run, starts_energy_z=mean_energy_z(run.energy / params.n_vertices,
+                                           other.energy / params.n_vertices),
+    )  # fmt: skip
     if params.ensemble != "nvt" or run.heights.shape[0] < 2:
         return run
     cmp = RefineParams()
