@@ -264,6 +264,24 @@ def bracketing_nodes(mu_centre: float, half_width: float, n: int) -> tuple[float
     return tuple(float(x) for x in nodes)
 
 
+def box_f_p_star(
+    du_dmu: float, du_dmu_err: float, n_v: int, mu: float, sigma: float
+) -> tuple[float, float]:
+    """(f_p*, error) making the box mu the minimum of f, from <dU/dmu> sampled there.
+
+    f_p* = 1/A(mu) - p_ex(mu), p_ex = <dU/dmu>/(N A'(mu)) (the stationarity of this
+    module's docstring at one node): the vertex gas's pressure per vertex, beta P/N_v.
+
+    >>> box_f_p_star(0.0, 0.0, 100, 0.5, 15.0)[0] == 1.0 / box_area(0.5, 15.0)
+    True
+    """
+    a_prime = float(box_area_derivative_array(mu, sigma))
+    return (
+        1.0 / box_area(mu, sigma) - du_dmu / (n_v * a_prime),
+        abs(du_dmu_err / (n_v * a_prime)),
+    )
+
+
 def mechanical_f_p_star(fit: PexFit, mu_target: float, sigma: float) -> tuple[float, float]:
     """f_p* = 1/A(mu_t) - p_ex(mu_t) making mu_t the minimum, with its error."""
     return 1.0 / box_area(mu_target, sigma) - float(fit(mu_target)), fit.std(mu_target)

@@ -56,7 +56,7 @@ import numpy as np
 from scipy import sparse
 
 from forcespace.errors import ParameterError
-from forcespace.montecarlo.box import box_area, box_area_derivative
+from forcespace.montecarlo.box import box_area
 from forcespace.montecarlo.compare import comparison_bins, sampled_g2_chi2
 from forcespace.montecarlo.sample import MonteCarloParams, MonteCarloRun, monte_carlo
 from forcespace.params import Params, require_choice, require_positive, require_range
@@ -170,11 +170,11 @@ class InversionHistory(Result):
         f = 1/A_d - <dU/dmu>/(N A'(mu_d)), from the best potential's sample. It is the
         vertex gas's pressure per vertex, beta P / N_v, at the data's density.
         """
+        from forcespace.freeenergy.mechanical import box_f_p_star
+
         k = self.best
-        a = box_area(self.mu, self.sigma)
-        a_prime = box_area_derivative(self.mu, self.sigma)
-        f = 1.0 / a - float(self.du_dmu[k]) / (self.n_v * a_prime)
-        return f, abs(float(self.du_dmu_err[k]) / (self.n_v * a_prime))
+        du, err = float(self.du_dmu[k]), float(self.du_dmu_err[k])
+        return box_f_p_star(du, err, self.n_v, self.mu, self.sigma)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -401,10 +401,15 @@ def invert_potential(
     g_target = np.asarray(target.g2, dtype=float)
     target_t = 0.5 * basis.values @ (g_target.ravel() * n * (n - 1) / area * cell)
     v2 = pmf_start(potential, target, params.r_min) if params.pmf_start else potential.v2.copy()
-    current = potential_from_v2(
-        potential.x_edges, potential.y_edges, v2, pot_params, kind=params.method,
-        target_g2=g_target, provenance=Provenance.make("refine", params), disk_diameter=disk,
-    )  # fmt: skip
+
+    def tabulated(v2: np.ndarray) -> EffectivePotential:
+        return potential_from_v2(
+            potential.x_edges, potential.y_edges, v2, pot_params, kind=params.method,
+            target_g2=g_target, provenance=Provenance.make("refine", params),
+            disk_diameter=disk,
+        )  # fmt: skip
+
+    current = tabulated(v2)
     s = initial_s
     samples: list[_Sample] = []
     steps: list[float] = []
@@ -439,10 +444,7 @@ def invert_potential(
             last_step = delta
         steps.append(float(np.max(np.abs(delta))) if delta.size else 0.0)
         v2 = v2 + (basis.shape.T @ delta).reshape(v2.shape)
-        current = potential_from_v2(
-            potential.x_edges, potential.y_edges, v2, pot_params, kind=params.method,
-            target_g2=g_target, provenance=Provenance.make("refine", params), disk_diameter=disk,
-        )  # fmt: skip
+        current = tabulated(v2)
     chosen = samples[best_k].chi2
     history = InversionHistory(
         method=params.method,

@@ -445,14 +445,13 @@ def implied_f_p_star(run: Any) -> tuple[float, float]:
     F(A) = N f A - N ln A + eps(A) is stationary at A = A(mu) when
     f = 1/A - <dU/dmu>/(N A'(mu)): the vertex gas's pressure per vertex, beta P/N_v.
     """
-    from forcespace.montecarlo.box import box_area, box_area_derivative
+    from forcespace.freeenergy.mechanical import box_f_p_star
     from forcespace.stats import block_average
 
     p = run.params
     d = np.asarray(run.du_dmu, dtype=float)
-    a, a_prime = box_area(p.mu_init, p.sigma), box_area_derivative(p.mu_init, p.sigma)
     mean, err = block_average(d, 10) if d.size >= 20 else (float(d.mean()), math.nan)
-    return 1.0 / a - mean / (p.n_vertices * a_prime), abs(err / (p.n_vertices * a_prime))
+    return box_f_p_star(mean, err, p.n_vertices, p.mu_init, p.sigma)
 
 
 def compute_freeenergy(ctx: TaskContext) -> Result:
