@@ -260,7 +260,9 @@ def measured_step_model(path: str | Path | None = None, springs: str = "explicit
         text = (files("forcespace") / "data" / "steps_per_strain.json").read_text("utf-8")
         source = "forcespace/data/steps_per_strain.json"
     else:
-        text, source = Path(path).read_text(encoding="utf-8"), str(path)
+        from forcespace.io.text import read_text
+
+        text, source = read_text(path, "steps-per-strain table"), str(path)
     try:
         table = json.loads(text)
     except ValueError as exc:
@@ -845,7 +847,9 @@ def load_rates(
     """Cached rates from ``path`` (default :func:`rates_path`), measured and cached if absent."""
     path = rates_path() if path is None else Path(path)
     if path.is_file() and not remeasure:
-        return StageRates.from_json(path.read_text(encoding="utf-8"), str(path))
+        from forcespace.io.text import read_text
+
+        return StageRates.from_json(read_text(path, "rates file"), str(path))
     rates = measure_rates(progress)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

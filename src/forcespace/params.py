@@ -1,11 +1,11 @@
 """Base class and validators for the frozen parameter sets of every stage.
 
 Each stage's parameters are a frozen dataclass deriving from :class:`Params`.
-Validation happens at construction (``__post_init__`` calls :meth:`Params.validate`),
-so an invalid parameter set cannot exist. :meth:`Params.from_mapping` builds one
-from a TOML table, rejecting unknown keys and wrong types with a message that
-names the key; ranges are checked by the helpers below, whose messages name the
-parameter and its allowed range.
+Validation happens at construction (``__post_init__`` rejects inf and NaN in every
+field, then calls :meth:`Params.validate`), so an invalid parameter set cannot
+exist. :meth:`Params.from_mapping` builds one from a TOML table, rejecting unknown
+keys and wrong types with a message that names the key; ranges are checked by the
+helpers below, whose messages name the parameter and its allowed range.
 
 >>> from dataclasses import dataclass
 >>> @dataclass(frozen=True)
@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 import types
 import typing
 from collections.abc import Mapping
@@ -39,8 +40,13 @@ class Params:
     """Base of every frozen parameter set. Subclasses override :meth:`validate`."""
 
     STAGE: ClassVar[str] = ""
+    NON_FINITE_OK: ClassVar[frozenset[str]] = frozenset()
+    """Fields that may hold inf or NaN (none by default: every float must be finite)."""
 
     def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            if field.name not in self.NON_FINITE_OK:
+                require_finite(field.name, getattr(self, field.name))
         self.validate()
 
     def validate(self) -> None:
@@ -146,6 +152,26 @@ def _coerce(key: str, raw: Any, tp: Any) -> Any:
     if not isinstance(raw, tp):
         raise ParameterError(f"{key} must be {_type_name(tp)}, got {raw!r}")
     return raw
+
+
+def require_finite(name: str, value: Any) -> None:
+    """Raise ParameterError if ``value`` (a number, or a list or tuple of them) is inf or NaN.
+
+    :class:`Params` applies it to every field before :meth:`Params.validate`, so no
+    parameter set holds a non-finite number unless its class lists the field in
+    ``NON_FINITE_OK`` (an ``inf`` step count or stiffness fails hours later otherwise).
+
+    >>> require_finite("kn", float("inf"))
+    Traceback (most recent call last):
+    ...
+    forcespace.errors.ParameterError: kn=inf must be a finite number
+    """
+    if isinstance(value, (list, tuple)):
+        for i, item in enumerate(value):
+            require_finite(f"{name}[{i}]", item)
+    elif isinstance(value, numbers.Real) and not isinstance(value, numbers.Integral):
+        if not math.isfinite(float(value)):
+            raise ParameterError(f"{name}={value} must be a finite number")
 
 
 def require_range(

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from forcespace.commands._config import read_stage_table
+from forcespace.commands._config import check_output, read_stage_table
 from forcespace.errors import DataFormatError
 
 NAME = "correlate"
@@ -73,7 +73,10 @@ def load_frame(path: Path) -> Any:
 
     result = load_result(path)
     if not (hasattr(result, "heights") and hasattr(result, "lattice")):
-        raise DataFormatError(f"{path}: {type(result).__name__} has no heights and lattice")
+        raise DataFormatError(
+            f"{path}: holds a {type(result).__name__}, which has no heights and lattice; "
+            "expected a ForceTiling (or a result with heights and lattice)"
+        )
     return result
 
 
@@ -100,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.progress import tqdm_progress
 
     params = build_params(args)
+    check_output(args.output)
     paths = frame_paths(list(args.inputs))
     frames = _FrameSequence(paths)
     progress, close = (None, lambda: None) if args.no_progress else tqdm_progress("correlate")

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from forcespace.commands._config import keep_study_file
+from forcespace.commands._config import BAR_FORMAT, check_output, keep_study_file, starting_line
 
 NAME = "demo"
 HELP = "run the built-in demo study end to end (10-17 minutes on 2 cores) and build its report"
@@ -48,10 +48,19 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.study.pipeline import PIPELINE, REGISTRY
     from forcespace.study.runner import run_study
 
-    root = args.root.resolve()
+    root = check_output(args.root, folder=True).resolve()
     copy = keep_study_file(study_path(args.study), root, replace=False)
     study = load_study(copy, registry=REGISTRY)
-    progress, close = (None, None) if args.no_progress else tqdm_progress(study.name)
+    progress, close = (
+        (None, None) if args.no_progress else tqdm_progress(study.name, bar_format=BAR_FORMAT)
+    )
+    if progress is not None:
+        from forcespace.io.hdf5 import is_complete
+        from forcespace.study.runner import plan_study
+
+        tasks = plan_study(study, PIPELINE, root)
+        n_done = sum(is_complete(t.path) for t in tasks)
+        progress(n_done, len(tasks), starting_line(study, n_done, len(tasks), args.workers))
     try:
         outcome = run_study(
             study,

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from forcespace.commands._config import read_stage_table
+from forcespace.commands._config import check_output, read_stage_table
 
 NAME = "freeenergy"
 HELP = "free energy f(mu) and mu* of one state point (paper's, mechanical and NPT estimators)"
@@ -54,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
     if args.estimators is not None:
         table["estimators"] = [e.strip() for e in args.estimators.split(",") if e.strip()]
     params = FreeEnergyParams.from_mapping(table)
+    check_output(args.output)
     potential = load_result(args.potential, EffectivePotential)
     progress, close = (None, lambda: None) if args.no_progress else tqdm_progress("freeenergy")
     try:

@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from forcespace.commands._config import read_stage_table
+from forcespace.commands._config import check_output, read_stage_table
 
 NAME = "mc"
 HELP = "Metropolis Monte Carlo of the vertex gas in the tiling box (stage 5)"
@@ -62,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     mapping = read_stage_table(args.params, "mc", "montecarlo")
     mapping.update({k: getattr(args, k) for k in _FLAGS if getattr(args, k) is not None})
     params = MonteCarloParams.from_mapping(mapping)
+    check_output(args.output)
     potential = _potential(args.potential)
     callback, close = (None, lambda: None) if args.no_progress else tqdm_progress("mc")
     try:

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from forcespace.commands._config import check_output
+
 NAME = "potential"
 HELP = "effective pair potential V = F_c (V2 + V_HC) from a pair correlation (stage 4)"
 
@@ -28,12 +30,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the g2, invert it, save the potential, print one line."""
+    from forcespace.correlation.g2 import PairCorrelation
     from forcespace.io.hdf5 import load_result
     from forcespace.potential.invert import PotentialParams, effective_potential
 
     overrides = {k: getattr(args, k) for k in _FLAGS if getattr(args, k) is not None}
     params = PotentialParams.from_mapping(overrides)
-    pc = load_result(args.input)
+    check_output(args.output)
+    pc = load_result(args.input, PairCorrelation)
     potential = effective_potential(pc, params)
     path = potential.save(args.output)
     v2 = potential.v2

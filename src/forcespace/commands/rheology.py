@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from forcespace.commands._config import check_output
+
 NAME = "rheology"
 HELP = "viscosity, flow curves and the DST flow diagram from a grid of mu*(phi, sigma)"
 
@@ -30,11 +32,12 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.rheology.diagram import RheologyParams, flow_diagram
     from forcespace.rheology.grid import load_grid
 
-    grid = load_grid(args.grid)
     params = RheologyParams(
         law=args.law, mu_c=args.mu_c, interpolant=args.interpolant,
         fit_wyart_cates=not args.no_wyart_cates,
     )  # fmt: skip
+    check_output(args.output)
+    grid = load_grid(args.grid)
     phi, sigma, mu = grid.pop("phi"), grid.pop("sigma"), grid.pop("mu_star")
     err = grid.pop("mu_star_err", None)
     diagram = flow_diagram(phi, sigma, mu, err, params, **grid)

@@ -19,8 +19,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from forcespace.commands._config import keep_study_file
-from forcespace.errors import ForcespaceError
+from forcespace.commands._config import (
+    BAR_FORMAT,
+    STUDY_COPY,
+    check_output,
+    keep_study_file,
+    starting_line,
+)
+from forcespace.errors import ForcespaceError, ParameterError
 
 NAME = "run"
 HELP = "run a study (every stage at every state point), skipping finished tasks"
@@ -31,12 +37,15 @@ PIPELINE_MODULE = DEFAULT_PIPELINE_MODULE
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace run``."""
-    parser.add_argument("study", type=Path, help="the study file (TOML)")
+    parser.add_argument(
+        "study", type=Path, help="the study file (TOML), or a shipped study: tiny, demo, paper"
+    )
     parser.add_argument(
         "--root",
         type=Path,
         default=None,
-        help="folder holding results/ (default: ./<study name>)",
+        help="folder holding results/ (default: the study file's folder if it is the "
+        "study.toml of a results root, e.g. a finished demo's, else ./<study name>)",
     )
     parser.add_argument(
         "--scheduler",
@@ -53,7 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="I",
-        help="run only the per-point stages of state point I (0-based, in grid order)",
+        help="run only the per-point stages of state point I (0-based, in grid order; "
+        "--dry-run prints each task's I); with --dry-run or --status: show only that point",
     )
     parser.add_argument("--dry-run", action="store_true", help="list the tasks, compute nothing")
     parser.add_argument(
@@ -94,6 +104,45 @@ def load_pipeline() -> tuple[Sequence[Any], Mapping[str, str] | None]:
     return tuple(pipeline), getattr(module, "REGISTRY", None)
 
 
+def study_file(name: Path) -> Path:
+    """The study file ``name``, or the shipped study of that name (``demo``, ``tiny``...)."""
+    from forcespace.studies import available_studies, study_path
+
+    if name.exists() or name.suffix or len(name.parts) != 1:
+        return name
+    if str(name) in available_studies():
+        return study_path(str(name))
+    raise ParameterError(
+        f"{name}: no such study file, nor a shipped study ({', '.join(available_studies())})"
+    )
+
+
+def default_root(study_path: Path, study_name: str) -> Path:
+    """Where a study's results are when ``--root`` is not given.
+
+    The folder of ``study_path`` if it is the ``study.toml`` that a run keeps in its
+    root (``results/`` or ``report/`` beside it: a finished demo's folder), so that
+    ``--status``, ``--dry-run`` and a rerun see that folder's results; otherwise
+    ``./<study name>``.
+    """
+    folder = study_path.resolve().parent
+    if study_path.name == STUDY_COPY and any((folder / d).is_dir() for d in ("results", "report")):
+        return folder
+    return Path.cwd() / study_name
+
+
+def point_tasks(tasks: Sequence[Any], grid: Sequence[Any], point: int | None) -> list[Any]:
+    """The tasks of state point ``point`` (all of ``tasks`` for ``None``), range-checked."""
+    if point is None:
+        return list(tasks)
+    if not 0 <= point < len(grid):
+        raise ParameterError(
+            f"--point {point} must lie in [0, {len(grid) - 1}] (the study has {len(grid)} "
+            "state points)"
+        )
+    return [t for t in tasks if t.point == grid[point]]
+
+
 def run(args: argparse.Namespace) -> int:
     """Load the study and the pipeline, run, print one summary line."""
     from forcespace.io.hdf5 import is_complete
@@ -102,13 +151,21 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.study.runner import StudyIncomplete, plan_study, run_study
 
     pipeline, registry = load_pipeline()
+    args.study = study_file(args.study)
     study = load_study(args.study, registry=registry)
-    root = args.root if args.root is not None else Path.cwd() / study.name
+    root = args.root if args.root is not None else default_root(args.study, study.name)
+    if root.exists() and not root.is_dir():
+        raise ParameterError(f"{root}: --root is a file, not a folder")
+    tasks = point_tasks(plan_study(study, pipeline, root), study.grid, args.point)
+    for stage in pipeline:  # a study some stage cannot serve fails here, before any work
+        if getattr(stage, "check", None) is not None:
+            stage.check(study)
+    if args.status or args.dry_run:
+        print(f"{study.name}: results under {root.resolve()}", file=sys.stderr)
     if args.status:
         from forcespace.study.runner import task_failures, task_timings
         from forcespace.study.status import status_table, timing_lines
 
-        tasks = plan_study(study, pipeline, root)
         for line in status_table(tasks, lambda t: is_complete(t.path)):
             print(line)
         planned = {t.key for t in tasks}
@@ -119,13 +176,15 @@ def run(args: argparse.Namespace) -> int:
                 print(f"failed: {failure['label']}: {failure['message']} ({failure['when']})")
         return 0
     if args.dry_run:
-        tasks = plan_study(study, pipeline, root)
+        number = {p: k for k, p in enumerate(study.grid)}
         for task in tasks:
             state = "done" if is_complete(task.path) else "todo"
-            print(f"{state}  {task.label:<40s} {task.path}")
+            where = "-" if task.point is None else str(number[task.point])
+            print(f"{state}  {where:>4}  {task.label:<40s} {task.path}")
         n_done = sum(is_complete(t.path) for t in tasks)
         print(f"{study.name}: {len(tasks)} tasks, {n_done} done, {len(tasks) - n_done} to do")
         return 0
+    check_output(root, folder=True)
     full_pipeline = args.point is None and PIPELINE_MODULE == DEFAULT_PIPELINE_MODULE
     if full_pipeline:
         study_copy = keep_study_file(args.study, root)
@@ -134,7 +193,12 @@ def run(args: argparse.Namespace) -> int:
         from forcespace.estimate import point_priorities
 
         priority = point_priorities(study)
-    progress, close = (None, None) if args.no_progress else tqdm_progress(study.name)
+    progress, close = (
+        (None, None) if args.no_progress else tqdm_progress(study.name, bar_format=BAR_FORMAT)
+    )
+    if progress is not None:
+        n_done = sum(is_complete(t.path) for t in tasks)
+        progress(n_done, len(tasks), starting_line(study, n_done, len(tasks), args.workers))
     try:
         outcome = run_study(
             study,

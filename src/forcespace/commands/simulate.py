@@ -18,7 +18,7 @@ import typing
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from forcespace.commands._config import read_stage_table
+from forcespace.commands._config import check_output, read_stage_table
 from forcespace.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -94,6 +94,9 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.suspension.run import simulate
 
     params = build_params(args)
+    for path in (args.output, args.checkpoint, args.gsd):
+        if path is not None:
+            check_output(path)
     close = None
     progress = None
     if not args.no_progress:

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from forcespace.commands._config import check_output
 from forcespace.errors import DataFormatError
 
 NAME = "tile"
@@ -91,10 +92,11 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.progress import tqdm_progress
     from forcespace.tiling.build import TilingParams, build_tilings
 
+    params = TilingParams(scale=args.scale, sigma_box=args.sigma_box, min_force=args.min_force)
+    check_output(args.output, folder=True)
     snaps, note = _snapshots(args)
     if not snaps:
         raise DataFormatError("no snapshot to tile")
-    params = TilingParams(scale=args.scale, sigma_box=args.sigma_box, min_force=args.min_force)
     progress, close = (None, lambda: None) if args.no_progress else tqdm_progress("tile")
     try:
         tilings = build_tilings(snaps, params, progress)

@@ -46,6 +46,7 @@ import numpy as np
 
 from forcespace.errors import DataFormatError
 from forcespace.geometry.lees_edwards import sheared_box_cell, wrap_positions_velocities
+from forcespace.io.text import read_text
 from forcespace.suspension.snapshot import Snapshot
 
 __all__ = [
@@ -108,10 +109,7 @@ class _Block:
 
 
 def _parse(path: Path) -> tuple[LfdemHeader, list[_Block], int]:
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise DataFormatError(f"{path}: cannot read LF_DEM file ({exc})") from exc
+    text = read_text(path, "LF_DEM file")
     keys: dict[str, str] = {}
     legend: dict[int, tuple[int, str]] = {}
     version = ""
@@ -387,10 +385,7 @@ def read_lfdem(par_path: str | Path, int_path: str | Path) -> tuple[Snapshot, ..
 def read_lfdem_parameters(path: str | Path) -> dict[str, str]:
     """An LF_DEM parameter file (``key = value;`` lines, C comments) as a dict of strings."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise DataFormatError(f"{path}: cannot read ({exc})") from exc
+    text = read_text(path, "LF_DEM parameter file")
     text = re.sub(r"/\*.*?\*/", lambda m: "\n" * m.group(0).count("\n"), text, flags=re.S)
     out: dict[str, str] = {}
     for lineno, raw in enumerate(text.splitlines(), start=1):
@@ -407,10 +402,7 @@ def read_lfdem_parameters(path: str | Path) -> dict[str, str]:
 def read_lfdem_table(path: str | Path) -> tuple[tuple[str, ...], np.ndarray]:
     """A ``data_`` or ``st_`` time-series file: (column names, (T, C) array)."""
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except OSError as exc:
-        raise DataFormatError(f"{path}: cannot read ({exc})") from exc
+    lines = read_text(path, "LF_DEM table").splitlines()
     legend: dict[int, tuple[int, str]] = {}
     rows: list[list[float]] = []
     width = None

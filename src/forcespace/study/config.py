@@ -270,14 +270,13 @@ def load_study(path: str | Path, *, registry: Mapping[str, str] | None = None) -
     """Read and validate a study TOML file.
 
     Raises :class:`DataFormatError` (naming the file and line) for a file that is
-    missing or not TOML, and :class:`ParameterError` (naming the file and key) for
-    invalid content.
+    missing, not UTF-8 (the byte offset) or not TOML, and :class:`ParameterError`
+    (naming the file and key) for invalid content.
     """
+    from forcespace.io.text import read_text
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise DataFormatError(f"{path}: cannot read study file ({exc.strerror})") from exc
+    text = read_text(path, "study file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

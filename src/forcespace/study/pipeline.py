@@ -597,6 +597,16 @@ def check_rheology_grid(study: Any) -> None:
         )
 
 
+def check_frames(study: Any) -> None:
+    """The tilings (and every stage after them) need a snapshot at each state point."""
+    n = study.params_for("simulate", study.grid[0]).n_snapshots
+    if n < 1:
+        raise ParameterError(
+            f"simulate.n_snapshots={n}: the stages after the simulation (tile, correlate, "
+            "potential, mc, freeenergy, rheology) need at least one snapshot per state point"
+        )
+
+
 def compute_rheology(ctx: TaskContext) -> Result:
     """Stage 7: viscosity, DST boundary and flow diagram beside the simulations."""
     from forcespace.rheology.diagram import flow_diagram
@@ -626,7 +636,7 @@ def compute_rheology(ctx: TaskContext) -> Result:
 PIPELINE: tuple[Stage, ...] = (
     Stage("simulate", "simulate", (), "replica", compute_simulate),
     Stage("summarize", "summarize", ("simulate",), "point", compute_summarize, version=2),
-    Stage("tile", "tile", ("simulate",), "point", compute_tile),
+    Stage("tile", "tile", ("simulate",), "point", compute_tile, check=check_frames),
     Stage("correlate", "correlate", ("tile",), "point", compute_correlate),
     Stage("potential", "potential", ("correlate",), "point", compute_potential),
     Stage("refine", "refine", ("potential", "correlate", "tile"), "point", compute_refine),

@@ -118,6 +118,11 @@ class SuspensionParams(Params):
         if self.n_snapshots < 0:
             raise ParameterError(f"n_snapshots={self.n_snapshots} must be >= 0")
         require_positive("snapshot_strain_interval", self.snapshot_strain_interval)
+        if self.total_strain <= 0:
+            raise ParameterError(
+                f"equilibration_strain=0 with n_snapshots={self.n_snapshots}: the run spans "
+                "no strain (no rheology, no sheared frame); give a positive equilibration_strain"
+            )
         if self.record_interval < 1:
             raise ParameterError(f"record_interval={self.record_interval} must be >= 1")
         require_positive("max_overlap", self.max_overlap)
