@@ -31,8 +31,11 @@ _FLAGS = ("h_max", "bin_width", "fit_h_max", "lobe_r_min", "lobe_r_max", "n_boot
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace correlate``."""
+    from forcespace.commands._overwrite import add_force_argument
+
     parser.add_argument("inputs", nargs="+", type=Path, help="frame files (.h5, .npz) or folders")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
+    add_force_argument(parser)
     parser.add_argument("--params", type=Path, default=None, help="TOML file of CorrelationParams")
     parser.add_argument("--h-max", type=float, default=None, help="window half-width (12)")
     parser.add_argument("--bin-width", type=float, default=None, help="Cartesian bin width (0.1)")
@@ -99,9 +102,11 @@ def build_params(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Compute g2 of the frames, save it, print a one-line summary."""
+    from forcespace.commands._overwrite import refuse_overwrite
     from forcespace.correlation.g2 import pair_correlation
     from forcespace.progress import tqdm_progress
 
+    refuse_overwrite(args.output, args.force)
     params = build_params(args)
     check_output(args.output)
     paths = frame_paths(list(args.inputs))

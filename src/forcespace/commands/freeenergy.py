@@ -23,8 +23,11 @@ _FLAGS = ("n_v", "f_p_star", "calibrate_mu", "calibrate_with", "sigma", "n_sweep
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace freeenergy``."""
+    from forcespace.commands._overwrite import add_force_argument
+
     parser.add_argument("potential", type=Path, help="EffectivePotential result file (.h5)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
+    add_force_argument(parser)
     parser.add_argument("--params", type=Path, default=None, help="TOML file of FreeEnergyParams")
     parser.add_argument("--n-v", type=int, default=None, help="physical N_v (3000)")
     parser.add_argument("--f-p-star", type=float, default=None, help="f_p* (6.5e-4)")
@@ -41,11 +44,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compute, save and summarize the free-energy curve."""
+    from forcespace.commands._overwrite import refuse_overwrite
     from forcespace.freeenergy.curve import FreeEnergyParams, free_energy
     from forcespace.io.hdf5 import load_result
     from forcespace.potential.model import EffectivePotential
     from forcespace.progress import tqdm_progress
 
+    refuse_overwrite(args.output, args.force)
     table = read_stage_table(args.params, "freeenergy")
     for flag in _FLAGS:
         value = getattr(args, flag)

@@ -26,8 +26,11 @@ _FLAGS = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace mc``."""
+    from forcespace.commands._overwrite import add_force_argument
+
     parser.add_argument("potential", help="EffectivePotential file (.h5), or 'zero', 'hard_core'")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
+    add_force_argument(parser)
     parser.add_argument("--params", type=Path, default=None, help="TOML file of MonteCarloParams")
     parser.add_argument("--n-vertices", type=int, default=None, help="N_v (3000)")
     parser.add_argument("--ensemble", choices=("npt", "nvt"), default=None, help="npt or nvt")
@@ -56,9 +59,11 @@ def _potential(spec: str) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     """Run the chain, save the result, print one line."""
+    from forcespace.commands._overwrite import refuse_overwrite
     from forcespace.montecarlo.sample import MonteCarloParams, monte_carlo
     from forcespace.progress import tqdm_progress
 
+    refuse_overwrite(args.output, args.force)
     mapping = read_stage_table(args.params, "mc", "montecarlo")
     mapping.update({k: getattr(args, k) for k in _FLAGS if getattr(args, k) is not None})
     params = MonteCarloParams.from_mapping(mapping)

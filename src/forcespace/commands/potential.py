@@ -19,8 +19,11 @@ _FLAGS = ("h_hc", "h_co", "smoothing_bins", "min_counts", "v2_clip")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace potential``."""
+    from forcespace.commands._overwrite import add_force_argument
+
     parser.add_argument("input", type=Path, help="PairCorrelation result file (.h5)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
+    add_force_argument(parser)
     parser.add_argument("--h-hc", type=float, default=None, help="hard-core scale (0.02)")
     parser.add_argument("--h-co", type=float, default=None, help="Fermi cut-off centre (10)")
     parser.add_argument("--smoothing-bins", type=float, default=None, help="g2 smoothing (1 bin)")
@@ -30,10 +33,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the g2, invert it, save the potential, print one line."""
+    from forcespace.commands._overwrite import refuse_overwrite
     from forcespace.correlation.g2 import PairCorrelation
     from forcespace.io.hdf5 import load_result
     from forcespace.potential.invert import PotentialParams, effective_potential
 
+    refuse_overwrite(args.output, args.force)
     overrides = {k: getattr(args, k) for k in _FLAGS if getattr(args, k) is not None}
     params = PotentialParams.from_mapping(overrides)
     check_output(args.output)

@@ -19,8 +19,11 @@ HELP = "viscosity, flow curves and the DST flow diagram from a grid of mu*(phi, 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace rheology``."""
+    from forcespace.commands._overwrite import add_force_argument
+
     parser.add_argument("grid", type=Path, help="state-point grid (.csv or .npz)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
+    add_force_argument(parser)
     parser.add_argument("--law", default="power", help="power (seed Eq. 7) | boyer")
     parser.add_argument("--mu-c", type=float, default=None, help="mu_c (default mu*(0.80, 100))")
     parser.add_argument("--interpolant", default="pchip", help="pchip | spline")
@@ -29,9 +32,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Build, save and summarize the flow diagram."""
+    from forcespace.commands._overwrite import refuse_overwrite
     from forcespace.rheology.diagram import RheologyParams, flow_diagram
     from forcespace.rheology.grid import load_grid
 
+    refuse_overwrite(args.output, args.force)
     params = RheologyParams(
         law=args.law, mu_c=args.mu_c, interpolant=args.interpolant,
         fit_wyart_cates=not args.no_wyart_cates,

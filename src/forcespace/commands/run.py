@@ -143,6 +143,37 @@ def point_tasks(tasks: Sequence[Any], grid: Sequence[Any], point: int | None) ->
     return [t for t in tasks if t.point == grid[point]]
 
 
+def refuse_other_study(root: Path, name: str) -> None:
+    """Refuse a ``--root`` whose ``study.toml`` belongs to a study of another name.
+
+    A study edited and run again in its root replaces the copy (same name); another
+    study's root is refused before any work, so its study file (what ``forcespace
+    report`` reads) is never replaced. A kept copy without a ``name`` is not checked.
+    """
+    import tomllib
+
+    from forcespace.commands._config import STUDY_COPY
+    from forcespace.errors import ParameterError
+
+    kept = root / STUDY_COPY
+    if not kept.is_file():
+        return
+    try:
+        other = tomllib.loads(kept.read_text(encoding="utf-8")).get("name")
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        other = None  # not a study we can read: keep_study_file decides
+    if isinstance(other, str) and other != name:
+        raise ParameterError(
+            f"{kept}: the root holds study {other!r}, not {name!r}; choose another --root "
+            "(its study.toml is not replaced)"
+        )
+
+
+def _warn(line: str) -> None:
+    """One warning line of the runner (a damaged result found and recomputed) on stderr."""
+    print(f"forcespace: warning: {line}", file=sys.stderr)
+
+
 def run(args: argparse.Namespace) -> int:
     """Load the study and the pipeline, run, print one summary line."""
     from forcespace.io.hdf5 import is_complete
@@ -187,6 +218,7 @@ def run(args: argparse.Namespace) -> int:
     check_output(root, folder=True)
     full_pipeline = args.point is None and PIPELINE_MODULE == DEFAULT_PIPELINE_MODULE
     if full_pipeline:
+        refuse_other_study(root, study.name)
         study_copy = keep_study_file(args.study, root)
     priority = None
     if PIPELINE_MODULE == DEFAULT_PIPELINE_MODULE:  # longest chains first (step model)
@@ -210,6 +242,7 @@ def run(args: argparse.Namespace) -> int:
             point_index=args.point,
             priority=priority,
             keep_going=not args.fail_fast,
+            notify=_warn,
         )
     except StudyIncomplete as exc:
         if close is not None:

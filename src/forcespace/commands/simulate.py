@@ -47,10 +47,12 @@ def _option_type(tp: Any) -> Any:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """One option per SuspensionParams field, plus output, config, checkpoint and GSD."""
+    from forcespace.commands._overwrite import add_force_argument
     from forcespace.suspension.params import SuspensionParams
 
     hints = typing.get_type_hints(SuspensionParams)
     parser.add_argument("-o", "--output", type=Path, required=True, help="trajectory file (.h5)")
+    add_force_argument(parser)
     parser.add_argument("--config", type=Path, help="TOML file with a [suspension] table")
     parser.add_argument("--checkpoint", type=Path, help="checkpoint file (resumed if present)")
     parser.add_argument("--gsd", type=Path, help="also write the snapshots as a GSD trajectory")
@@ -91,8 +93,10 @@ def build_params(args: argparse.Namespace) -> SuspensionParams:
 
 def run(args: argparse.Namespace) -> int:
     """Parse, simulate, save; one summary line."""
+    from forcespace.commands._overwrite import refuse_overwrite
     from forcespace.suspension.run import simulate
 
+    refuse_overwrite(args.output, args.force)
     params = build_params(args)
     for path in (args.output, args.checkpoint, args.gsd):
         if path is not None:

@@ -49,11 +49,14 @@ MEAN_COLUMNS = ("n_v", "sigma", "pressure", "n1", "area", "rho_v", "mu", "stress
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace tile``."""
+    from forcespace.commands._overwrite import add_force_argument
+
     parser.add_argument("trajectory", nargs="?", type=Path, help="a stored Trajectory (.h5)")
     parser.add_argument(
         "--lfdem", nargs=2, type=Path, metavar=("PAR", "INT"), help="LF_DEM par_ and int_ files"
     )
     parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
+    add_force_argument(parser)
     parser.add_argument("--sigma-box", type=float, default=15.0, help="mean Gamma_yy (15)")
     parser.add_argument(
         "--scale",
@@ -89,9 +92,11 @@ def _write_csv(path: Path, header: tuple[str, ...], rows: list[list[object]]) ->
 
 def run(args: argparse.Namespace) -> int:
     """Build, save and summarize the tilings."""
+    from forcespace.commands._overwrite import refuse_overwrite
     from forcespace.progress import tqdm_progress
     from forcespace.tiling.build import TilingParams, build_tilings
 
+    refuse_overwrite(args.output, args.force, folder=True)
     params = TilingParams(scale=args.scale, sigma_box=args.sigma_box, min_force=args.min_force)
     check_output(args.output, folder=True)
     snaps, note = _snapshots(args)
@@ -99,7 +104,9 @@ def run(args: argparse.Namespace) -> int:
         raise DataFormatError("no snapshot to tile")
     progress, close = (None, lambda: None) if args.no_progress else tqdm_progress("tile")
     try:
-        tilings = build_tilings(snaps, params, progress)
+        source = args.trajectory or args.lfdem[0]
+        labels = [f"{source}: frame at strain {s.strain:g}" for s in snaps]
+        tilings = build_tilings(snaps, params, progress, labels=labels)
     finally:
         close()
     out: Path = args.output

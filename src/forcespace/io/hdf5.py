@@ -11,20 +11,33 @@ Encoding (generic over frozen dataclasses):
   become JSON attributes.
 
 Atomicity: the file is written under a temporary name in the same directory,
-the ``complete`` attribute is set last, the file is flushed and closed, then
-renamed onto the final name with :func:`os.replace`. A reader refuses a file
-without ``complete = True`` (:class:`IncompleteResultError`), of another schema
-version, or with missing fields (:class:`DataFormatError`), always naming it.
+the ``complete`` attribute is set last, the file is flushed and closed, given the
+permissions of the user's umask (``0o666 & ~umask``, as ``open`` would; the
+temporary file is private until then), then renamed onto the final name with
+:func:`os.replace`. A reader refuses a file without ``complete = True``
+(:class:`IncompleteResultError`), of another schema version, or with missing
+fields (:class:`DataFormatError`), always naming it.
+
+Checksums (silent corruption, a flipped bit on disk): every non-empty dataset is
+written with HDF5's Fletcher32 filter (a 0-d array as a one-element dataset
+tagged ``__shape__``), which HDF5 verifies on every read; every group's
+attributes (where scalars live) are covered by a SHA-256 digest in
+``__attrs_sha256__``. A mismatch on load is a :class:`DataFormatError` naming the
+file and the dataset or group. Files written before checksums existed carry
+neither and load as before. :func:`verify_result` reads a whole file, so that
+every checksum is checked, without building the result.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import importlib
 import json
 import os
 import sys
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -40,6 +53,9 @@ _SCHEMA_ATTR = "__schema_version__"
 _NONE_ATTR = "__none__"
 _SEQ_ATTR = "__sequence_length__"
 _JSON_PREFIX = "json:"
+_DIGEST_ATTR = "__attrs_sha256__"
+_SHAPE_ATTR = "__shape__"
+_NOT_DIGESTED = (_DIGEST_ATTR, "complete")  # "complete" is set after the digest
 
 
 def save_result(result: Any, path: str | Path) -> Path:
@@ -55,11 +71,34 @@ def save_result(result: Any, path: str | Path) -> Path:
             handle.flush()
             handle.attrs["complete"] = True
         _fsync(tmp_name)
+        os.chmod(tmp_name, 0o666 & ~current_umask())
         os.replace(tmp_name, path)
     except BaseException:
         Path(tmp_name).unlink(missing_ok=True)
         raise
     return path
+
+
+_UMASK_LOCK = threading.Lock()
+
+
+def current_umask() -> int:
+    """The process's umask, read without changing it (Linux ``/proc``), else set and reset.
+
+    ``tempfile.mkstemp`` creates private (0600) files; a result renamed from one
+    would be unreadable to a colleague sharing the study folder.
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as handle:
+            for line in handle:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    with _UMASK_LOCK:  # pragma: no cover - not Linux
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
 
 
 def _fsync(name: str) -> None:
@@ -104,6 +143,83 @@ def is_complete(path: str | Path) -> bool:
         return False
 
 
+def verify_result(path: str | Path) -> str:
+    """Check that ``path`` is a complete, undamaged result; return its provenance stage.
+
+    Reads every dataset (HDF5 verifies each one's Fletcher32 checksum) and checks
+    every group's attribute digest, without importing or building the result's
+    class. Raises :class:`DataFormatError` (or :class:`IncompleteResultError`)
+    naming the file and what failed. The stage is ``""`` for a result without
+    provenance.
+    """
+    path = Path(path)
+    try:
+        handle = h5py.File(path, "r")
+    except (OSError, ValueError) as exc:
+        raise DataFormatError(f"{path}: not a readable HDF5 file ({exc})") from exc
+    with handle:
+        if not bool(handle.attrs.get("complete", False)):
+            raise IncompleteResultError(f"{path}: result was never marked complete")
+        _check_digest(handle, path)
+
+        def visit(name: str, obj: Any) -> None:
+            if isinstance(obj, h5py.Dataset):
+                _read_dataset(obj, path)
+            else:
+                _check_digest(obj, path)
+
+        handle.visititems(visit)
+        prov = handle.get("provenance")
+        if isinstance(prov, h5py.Group):
+            return str(_read_attr(prov.attrs.get("stage", ""), str))
+        return ""
+
+
+def _attrs_digest(group: h5py.Group) -> str:
+    """SHA-256 of a group's attributes (names, dtypes and bytes as h5py reads them back)."""
+    sha = hashlib.sha256()
+    for name in sorted(group.attrs):
+        if name in _NOT_DIGESTED:
+            continue
+        value = group.attrs[name]
+        sha.update(name.encode("utf-8") + b"\0")
+        if isinstance(value, str):
+            sha.update(b"str:" + value.encode("utf-8"))
+        elif isinstance(value, bytes):
+            sha.update(b"bytes:" + value)
+        else:
+            arr = np.asarray(value)
+            sha.update(f"{arr.dtype.str}{arr.shape}:".encode() + arr.tobytes())
+        sha.update(b"\0")
+    return sha.hexdigest()
+
+
+def _check_digest(group: h5py.Group, path: Path) -> None:
+    """A group's attributes against their stored digest (absent in older files: no check)."""
+    stored = group.attrs.get(_DIGEST_ATTR)
+    if stored is None:
+        return
+    if _read_attr(stored, str) != _attrs_digest(group):
+        raise DataFormatError(
+            f"{path}: the attributes of {group.name} fail their checksum (the file is damaged)"
+        )
+
+
+def _read_dataset(dset: h5py.Dataset, path: Path) -> Any:
+    """A dataset's data; a failed read (a Fletcher32 mismatch) names the file and dataset."""
+    try:
+        data = dset[()]
+    except OSError as exc:
+        raise DataFormatError(
+            f"{path}: dataset {dset.name} fails its checksum or cannot be read ({exc}): "
+            "the file is damaged"
+        ) from exc
+    shape = dset.attrs.get(_SHAPE_ATTR)
+    if shape is not None:  # a 0-d array stored as one element (Fletcher32 needs chunks)
+        data = np.asarray(data).reshape(tuple(json.loads(_read_attr(shape, str))))
+    return data
+
+
 def _class_path(cls: type) -> str:
     return f"{cls.__module__}:{cls.__qualname__}"
 
@@ -146,7 +262,7 @@ def _write_dataclass(group: h5py.Group, obj: Any) -> None:
             data = value
             if data.dtype.kind == "U":  # stored as UTF-8 bytes (h5py has no fixed UCS-4)
                 data = np.char.encode(data, "utf-8")
-            group.create_dataset(name, data=data, compression="gzip" if data.size > 4096 else None)
+            _write_dataset(group, name, data)
         elif dataclasses.is_dataclass(value):
             _write_dataclass(group.create_group(name), value)
         elif (
@@ -163,6 +279,20 @@ def _write_dataclass(group: h5py.Group, obj: Any) -> None:
         else:
             group.attrs[name] = _JSON_PREFIX + json.dumps(_jsonable(value))
     group.attrs[_NONE_ATTR] = json.dumps(nones)
+    group.attrs[_DIGEST_ATTR] = _attrs_digest(group)
+
+
+def _write_dataset(group: h5py.Group, name: str, data: np.ndarray) -> None:
+    """One array as a dataset with a Fletcher32 checksum (an empty one holds no data)."""
+    if data.size == 0:
+        group.create_dataset(name, data=data)
+        return
+    if data.ndim == 0:  # a scalar dataset cannot be chunked, so it has no filters
+        dset = group.create_dataset(name, data=data.reshape(1), fletcher32=True)
+        dset.attrs[_SHAPE_ATTR] = "[]"
+        return
+    compression = "gzip" if data.size > 4096 else None
+    group.create_dataset(name, data=data, compression=compression, fletcher32=True)
 
 
 def _jsonable(value: Any) -> Any:
@@ -192,7 +322,7 @@ def _read_dataclass(group: h5py.Group, path: Path) -> Any:
         if name in nones:
             values[name] = None
         elif name in group and isinstance(group[name], h5py.Dataset):
-            data = group[name][()]
+            data = _read_dataset(group[name], path)
             if isinstance(data, np.ndarray) and data.dtype.kind == "S":
                 data = np.char.decode(data, "utf-8")
             values[name] = data
@@ -211,6 +341,7 @@ def _read_dataclass(group: h5py.Group, path: Path) -> Any:
             continue
         else:
             raise DataFormatError(f"{path}: field {name!r} of {cls.__name__} is missing")
+    _check_digest(group, path)  # after the fields: a missing one is named as such
     return cls(**values)
 
 

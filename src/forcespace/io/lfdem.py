@@ -128,6 +128,8 @@ def _parse(path: Path) -> tuple[LfdemHeader, list[_Block], int]:
                     number = float(val)
                 except ValueError:
                     raise DataFormatError(f"{path}:{lineno}: bad value in {line!r}") from None
+                if not math.isfinite(number):
+                    raise DataFormatError(f"{path}:{lineno}: non-finite value in {line!r}")
                 if current is None or current.rows or name in current.values:
                     current = _Block({}, lineno, [], [])
                     blocks.append(current)
@@ -153,11 +155,40 @@ def _parse(path: Path) -> tuple[LfdemHeader, list[_Block], int]:
         current.rows.append(line.split())
         current.lines.append(lineno)
     header = _header(path, keys, legend, version)
+    _check_last_line(header, blocks, text.endswith("\n"))
+    previous: _Block | None = None
     for block in blocks:
         missing = [k for k in _FRAME_KEYS if k not in block.values]
         if missing:
             raise DataFormatError(f"{path}:{block.line}: frame header lacks '# {missing[0]} : ...'")
+        strain = block.values["cumulated strain"]
+        if previous is not None and not strain > previous.values["cumulated strain"]:
+            raise DataFormatError(
+                f"{path}:{block.line}: cumulated strain {strain:g} does not exceed the previous "
+                f"frame's {previous.values['cumulated strain']:g} (line {previous.line}): "
+                "a frame repeated or out of order"
+            )
+        previous = block
     return header, blocks, len(legend)
+
+
+def _check_last_line(header: LfdemHeader, blocks: list[_Block], newline_at_end: bool) -> None:
+    """A last data line cut short (a writer killed mid-line) is reported as truncated.
+
+    It is the file's last line and has fewer columns than the data line before it,
+    or, without a final newline, fewer than the column legend names.
+    """
+    if not blocks or not blocks[-1].rows:
+        return
+    rows = [row for block in blocks for row in block.rows[-2:]][-2:]
+    last, lineno = rows[-1], blocks[-1].lines[-1]
+    expected = len(rows[0]) if len(rows) == 2 else len(header.columns)
+    if not newline_at_end:
+        expected = max(expected, len(header.columns))
+    if len(last) < expected:
+        raise DataFormatError(
+            f"{header.path}:{lineno}: truncated last line ({len(last)} of {expected} columns)"
+        )
 
 
 def _header(path: Path, keys: dict[str, str], legend: dict, version: str) -> LfdemHeader:
@@ -171,7 +202,7 @@ def _header(path: Path, keys: dict[str, str], legend: dict, version: str) -> Lfd
         phi = float(keys.get("VF", "nan"))
     except ValueError as exc:
         raise DataFormatError(f"{path}: malformed header value ({exc})") from None
-    if n <= 0 or not (lx > 0 and lz > 0):
+    if n <= 0 or not (0 < lx < math.inf and 0 < lz < math.inf):
         raise DataFormatError(f"{path}: header gives np={n}, Lx={lx}, Lz={lz}")
     if ly != 0.0:
         raise DataFormatError(f"{path}: Ly={ly}: not a 2D (x-z) run")
@@ -196,12 +227,19 @@ def _check_legend(header: LfdemHeader, expected: dict[int, str], n_min: int) -> 
             )
 
 
-def _table(path: str, block: _Block, n_min: int) -> np.ndarray:
+def _table(header: LfdemHeader, block: _Block, n_min: int) -> np.ndarray:
+    """The block's first ``n_min`` columns; a row with fewer columns, more than the
+    legend names, a non-numeric or a non-finite entry is an error naming its line."""
+    path, n_max = header.path, max(len(header.columns), n_min)
     for row, lineno in zip(block.rows, block.lines):
         if len(row) < n_min:
             raise DataFormatError(f"{path}:{lineno}: {len(row)} columns, expected at least {n_min}")
+        if len(row) > n_max:
+            raise DataFormatError(
+                f"{path}:{lineno}: {len(row)} columns, more than the {n_max} of the column legend"
+            )
     try:
-        return np.array([row[:n_min] for row in block.rows], dtype=np.float64).reshape(-1, n_min)
+        table = np.array([row[:n_min] for row in block.rows], dtype=np.float64)
     except ValueError:
         for row, lineno in zip(block.rows, block.lines):
             try:
@@ -209,6 +247,15 @@ def _table(path: str, block: _Block, n_min: int) -> np.ndarray:
             except ValueError:
                 raise DataFormatError(f"{path}:{lineno}: non-numeric entry in {row}") from None
         raise  # pragma: no cover
+    table = table.reshape(-1, n_min)
+    bad = ~np.isfinite(table)
+    if bad.any():
+        k, col = (int(x[0]) for x in np.nonzero(bad))
+        raise DataFormatError(
+            f"{path}:{block.lines[k]}: non-finite value {block.rows[k][col]!r} in column "
+            f"{col + 1} ({header.columns[col]})"
+        )
+    return table
 
 
 def _repair_signs(
@@ -240,7 +287,48 @@ def _repair_signs(
             mismatch[i], mismatch[j] = mi, mj
             sign[e] = -1.0
             n_flip += 1
-    return sign, n_flip
+    return sign, n_flip + _repair_pairs(tail, head, fcn, nrm, mismatch, candidates, sign)
+
+
+def _repair_pairs(
+    tail: np.ndarray,
+    head: np.ndarray,
+    fcn: np.ndarray,
+    nrm: np.ndarray,
+    mismatch: np.ndarray,
+    candidates: np.ndarray,
+    sign: np.ndarray,
+) -> int:
+    """Flip two attractive contacts of one grain jointly (modifies ``mismatch``, ``sign``).
+
+    With two attractive contacts k-a and k-b, grain k carries both mismatches, so
+    neither flip alone cuts the mismatch tenfold; the pair is flipped when that cuts
+    the mismatch of grains k, a and b tenfold together.
+    """
+    left = [int(e) for e in candidates if sign[e] > 0]
+    by_grain: dict[int, list[int]] = {}
+    for e in left:
+        by_grain.setdefault(int(tail[e]), []).append(e)
+        by_grain.setdefault(int(head[e]), []).append(e)
+    n_flip = 0
+    for edges in by_grain.values():
+        for x in range(len(edges)):
+            for y in range(x + 1, len(edges)):
+                e1, e2 = edges[x], edges[y]
+                if sign[e1] < 0 or sign[e2] < 0:
+                    continue
+                grains = sorted({int(tail[e1]), int(head[e1]), int(tail[e2]), int(head[e2])})
+                trial = mismatch[grains].copy()
+                for e in (e1, e2):
+                    step = 2.0 * fcn[e] * nrm[e]
+                    trial[grains.index(int(tail[e]))] -= step
+                    trial[grains.index(int(head[e]))] += step
+                before = float(np.sqrt(np.sum(mismatch[grains] ** 2)))
+                if before >= 1e-4 and float(np.sqrt(np.sum(trial**2))) < 0.1 * before:
+                    mismatch[grains] = trial
+                    sign[e1] = sign[e2] = -1.0
+                    n_flip += 2
+    return n_flip
 
 
 def _frame(
@@ -249,9 +337,15 @@ def _frame(
     pb: _Block,
     ib: _Block,
     repair: bool,
+    last: bool = False,
 ) -> tuple[Snapshot, int, float, float]:
     n = par_h.n_particles
-    par = _table(par_h.path, pb, _PAR_COLUMNS)
+    par = _table(par_h, pb, _PAR_COLUMNS)
+    if last and par.shape[0] < n:
+        raise DataFormatError(
+            f"{par_h.path}:{pb.lines[-1] if pb.lines else pb.line}: truncated: the file ends "
+            f"after {par.shape[0]} of the last frame's {n} particle lines"
+        )
     if par.shape[0] != n:
         raise DataFormatError(
             f"{par_h.path}:{pb.line}: frame has {par.shape[0]} particle lines, header np={n}"
@@ -270,7 +364,7 @@ def _frame(
     drag = -radii[:, None] * (vel - np.column_stack([rate * pos[:, 1], np.zeros(n)]))
     drag_torque = -(4.0 / 3.0) * radii**3 * (omega + 0.5 * rate)
 
-    table = _table(int_h.path, ib, _INT_COLUMNS)
+    table = _table(int_h, ib, _INT_COLUMNS)
     i = table[:, 0].astype(np.int64)
     j = table[:, 1].astype(np.int64)
     bad = (i < 0) | (j < 0) | (i >= n) | (j >= n) | (i == j) | (table[:, 0] != i)
@@ -285,6 +379,7 @@ def _frame(
     f_cn, f_ct = table[:, 11], table[:, [12, 14]] * sgn
     f_r = table[:, 15]
     i, j = np.where(swap, j, i), np.where(swap, i, j)
+    _check_unique_pairs(int_h.path, ib, i * n + j)
     dist = (2.0 + gap) * (radii[i] + radii[j]) / 2.0
     approx = nrm * dist[:, None]
     shift = np.rint(cell.fractional(approx - pos[j] + pos[i])).astype(np.int64)
@@ -337,13 +432,29 @@ def _frame(
     return snap, n_rep, float(np.median(err)), float(np.max(err))
 
 
+def _check_unique_pairs(path: str, block: _Block, code: np.ndarray) -> None:
+    """Each pair appears once per frame: a repeated (i, j), either order, is an error."""
+    order = np.argsort(code, kind="stable")
+    repeat = np.flatnonzero(code[order][1:] == code[order][:-1])
+    if repeat.size:
+        k = int(np.argmin(order[repeat + 1]))  # the earliest line that repeats a pair
+        first, again = int(order[repeat[k]]), int(order[repeat[k] + 1])
+        raise DataFormatError(
+            f"{path}:{block.lines[again]}: interaction line repeats the pair of line "
+            f"{block.lines[first]}"
+        )
+
+
 def load_lfdem(
     par_path: str | Path, int_path: str | Path, *, repair_signs: bool = True
 ) -> LfdemRun:
     """Read a 2D LF_DEM run (``par_`` and ``int_`` files, same frames) with checks.
 
-    Raises DataFormatError naming the file and line for a malformed line, a header
-    mismatch (np, Lx, Lz, the column legend) or frames that do not correspond.
+    Raises DataFormatError naming the file and line for a malformed line (too few
+    columns or more than the legend names, a non-numeric or non-finite entry), a
+    truncated last line or frame, a frame whose strain does not exceed the previous
+    one's (a frame repeated), an interaction line repeating a pair, a header mismatch
+    (np, Lx, Lz, the column legend) or frames that do not correspond.
     """
     par_h, par_blocks, _ = _parse(Path(par_path))
     int_h, int_blocks, _ = _parse(Path(int_path))
@@ -367,7 +478,7 @@ def load_lfdem(
                     f"{int_path}:{ib.line}: frame '{key}' = {ib.values[key]} differs from "
                     f"{par_path}:{pb.line} ({pb.values[key]})"
                 )
-        frames.append(_frame(par_h, int_h, pb, ib, repair_signs))
+        frames.append(_frame(par_h, int_h, pb, ib, repair_signs, pb is par_blocks[-1]))
     return LfdemRun(
         header=par_h,
         snapshots=tuple(f[0] for f in frames),

@@ -39,6 +39,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from forcespace.datachecks import require_finite
 from forcespace.errors import ForcespaceError, ParameterError
 from forcespace.params import Params, require_choice, require_range
 from forcespace.results import Provenance, Result
@@ -274,6 +275,12 @@ def replica_weighted_mean(
     return mean, err
 
 
+#: The rheology time series a summary averages (checked finite first).
+_SUMMARY_SERIES = (
+    "strain", "dt", "shear_rate", "sigma_parts", "n_contacts", "n_frictional",
+)  # fmt: skip
+
+
 def compute_summarize(ctx: TaskContext) -> Result:
     """Steady-state averages of the simulation (batch means over the recorded window).
 
@@ -282,6 +289,10 @@ def compute_summarize(ctx: TaskContext) -> Result:
     the replica-to-replica standard errors (:func:`replica_weighted_mean`).
     """
     trajs = tuple(ctx.upstream["simulate"])
+    paths = ctx.upstream_paths.get("simulate") or ("simulate",) * len(trajs)
+    for t, path in zip(trajs, paths):  # a NaN in a stored series must not reach a summary
+        for name in _SUMMARY_SERIES:
+            require_finite(getattr(t.rheology, name), f"{path}: rheology/{name}")
     traj = trajs[0]
     params: SummaryParams = ctx.params  # type: ignore[assignment]
     masks = [_steady_mask(t, params) for t in trajs]
@@ -329,8 +340,15 @@ def compute_tile(ctx: TaskContext) -> Result:
     """Stage 2: one force tiling per snapshot (all replicas, in order), one force scale."""
     from forcespace.tiling.build import build_tilings
 
-    snapshots = tuple(s for traj in ctx.upstream["simulate"] for s in traj.snapshots)
-    tilings = build_tilings(snapshots, ctx.params, progress=ctx.progress)
+    trajs = ctx.upstream["simulate"]
+    paths = ctx.upstream_paths.get("simulate") or ("simulate",) * len(trajs)
+    snapshots = tuple(s for traj in trajs for s in traj.snapshots)
+    labels = [
+        f"{path}: snapshots/item_{k:06d}"
+        for traj, path in zip(trajs, paths)
+        for k in range(len(traj.snapshots))
+    ]
+    tilings = build_tilings(snapshots, ctx.params, progress=ctx.progress, labels=labels)
     return TilingSeries(tilings=tilings, provenance=Provenance.make("tile", ctx.params))
 
 

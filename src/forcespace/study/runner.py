@@ -19,10 +19,27 @@ its own result, and returns only its key. Results are written only here.
 Per-task seeds derive from the study seed and the state point's content key
 (:func:`~forcespace.study.keys.derive_seed`, salted with the stage name), so adding
 a point reseeds no other.
+
+Damaged results: at the start of a run every existing result is read whole
+(:func:`~forcespace.io.hdf5.verify_result`: its checksums, and the stage its
+provenance names). One that fails (a flipped bit, a file of another stage copied
+to the key's path) is not done: it is moved aside to ``<key>.h5.damaged``, named
+through ``notify`` (the CLI prints it on stderr) and recomputed.
+
+Concurrent runs: a task is computed under a lock of its own,
+``<root>/locks/<stage>/<key>.lock`` (``filelock``; an OS lock, released when its
+process dies), so two runs into one root (or several ``--point`` jobs) compute each
+task once. A run that meets a task being computed by another *waits* for it,
+saying through the task's progress line which process holds it, and then takes
+its result instead of computing it again. Temporary files left by a killed writer
+(``.*.tmp`` under ``results/``, ``failures/``, ``timings/``, ``scratch/``) are
+removed by the next run, unless they are newer than that run's start or their
+task's lock is held by a live process.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as _dt
 import json
@@ -30,6 +47,7 @@ import math
 import os
 import platform
 import shutil
+import socket
 import threading
 import time
 import uuid
@@ -40,7 +58,7 @@ from typing import Any, Literal
 import numpy as np
 
 from forcespace.errors import ConvergenceError, DataFormatError, ParameterError
-from forcespace.io.hdf5 import is_complete, load_result, save_result
+from forcespace.io.hdf5 import is_complete, load_result, save_result, verify_result
 from forcespace.params import Params
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
@@ -61,7 +79,8 @@ class TaskContext:
     checkpoints of long computations: it survives a crash, so a resumed task can pick
     up where it stopped, and it is removed once the task's result is saved.
     ``replica`` is this task's replica index in ``[0, n_replicas)`` for a stage of
-    scope ``"replica"`` (``None`` otherwise).
+    scope ``"replica"`` (``None`` otherwise). ``upstream_paths`` maps each upstream
+    stage name to the files its results were loaded from (to name them in errors).
     """
 
     stage: str
@@ -74,6 +93,7 @@ class TaskContext:
     scratch: Path | None = None
     replica: int | None = None
     n_replicas: int = 1
+    upstream_paths: dict[str, tuple[Path, ...]] = dataclasses.field(default_factory=dict)
 
     def rng(self) -> np.random.Generator:
         """A fresh ``numpy.random.Generator`` seeded with :attr:`seed`."""
@@ -163,12 +183,16 @@ class TaskRecord:
 
 @dataclasses.dataclass(frozen=True)
 class StudyRun:
-    """The outcome of :func:`run_study`: one record per task, in plan order."""
+    """The outcome of :func:`run_study`: one record per task, in plan order.
+
+    ``damaged`` holds (path, reason) of each result found damaged and recomputed.
+    """
 
     study: str
     root: Path
     scheduler: str
     records: tuple[TaskRecord, ...]
+    damaged: tuple[tuple[Path, str], ...] = ()
 
     @property
     def computed(self) -> tuple[TaskRecord, ...]:
@@ -301,6 +325,60 @@ def execute_task(
     *_dependencies: Any,
     progress: ProgressCallback | None = None,
 ) -> str:
+    """Compute and save the task under its lock (:func:`task_lock`); return the key.
+
+    If another run into the same root holds the lock, wait for it; a result it
+    completed meanwhile is taken as it is, not computed again.
+    """
+    with task_lock(task, progress):
+        if is_complete(task.path):  # computed by another run while this one waited
+            return task.key
+        return _compute_task(task, compute, progress=progress)
+
+
+def lock_path(task: Task) -> Path:
+    """The task's lock file, ``<root>/locks/<stage>/<key>.lock``."""
+    return task.path.parents[2] / "locks" / task.stage / f"{task.key}.lock"
+
+
+@contextlib.contextmanager
+def task_lock(task: Task, progress: ProgressCallback | None = None) -> Any:
+    """Hold the task's lock; if another process holds it, say which and wait for it."""
+    from filelock import FileLock, Timeout
+
+    path = lock_path(task)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lock = FileLock(str(path))
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        holder = _lock_holder(path)
+        report(progress, 0, 1, f"waiting for {holder}, which computes it")
+        lock.acquire()
+    try:
+        try:
+            path.write_text(f"pid {os.getpid()} on {socket.gethostname()}\n", encoding="utf-8")
+        except OSError:  # who holds it is a courtesy for the waiters
+            pass
+        yield
+    finally:
+        lock.release()
+
+
+def _lock_holder(path: Path) -> str:
+    """Who holds a task lock, as its holder wrote it (``pid P on HOST``)."""
+    try:
+        return path.read_text(encoding="utf-8").strip() or "another process"
+    except OSError:
+        return "another process"
+
+
+def _compute_task(
+    task: Task,
+    compute: Callable[[TaskContext], Result],
+    *_dependencies: Any,
+    progress: ProgressCallback | None = None,
+) -> str:
     """Load the task's upstream results from files, compute, save atomically; return the key.
 
     Extra positional arguments (the keys of upstream Dask futures) only order the
@@ -322,6 +400,7 @@ def execute_task(
         scratch=scratch_path(task),
         replica=task.replica,
         n_replicas=task.n_replicas,
+        upstream_paths={name: paths for name, paths, _ in task.upstream},
     )
     start = time.time()
     cpu = time.process_time()
@@ -546,6 +625,7 @@ def run_study(
     point_index: int | None = None,
     priority: Mapping[StatePoint, float] | None = None,
     keep_going: bool = True,
+    notify: Callable[[str], None] | None = None,
 ) -> StudyRun:
     """Run every task of ``study`` whose complete result is not yet under ``root``.
 
@@ -567,8 +647,11 @@ def run_study(
     :data:`FATAL_ERRORS`: a damaged input or an impossible setting), and
     :class:`StudyIncomplete` is raised at the end, naming the failures; without it
     the first failure is raised at once and the rest cancelled. Results already
-    written stay valid for the next run, which retries what failed.
+    written stay valid for the next run, which retries what failed. ``notify(line)``
+    receives one line per damaged result found, which is recomputed (module
+    docstring); they are also in :attr:`StudyRun.damaged`.
     """
+    started = time.time()
     by_name = {s.name: s for s in stages}
     tasks = plan_study(study, stages, root)
     for stage in stages:
@@ -582,6 +665,11 @@ def run_study(
                 f"point_index={point_index} must lie in [0, {len(study.grid) - 1}]"
             )
         tasks = tuple(t for t in tasks if t.point == study.grid[point_index])
+    remove_stale_temporaries(root, started)
+    damaged = _damaged_results(tasks)
+    for _, reason in damaged:
+        if notify is not None:
+            notify(f"{reason}; recomputing it")
     done = {t.key for t in tasks if is_complete(t.path)}
     pending = [t for t in tasks if t.key not in done]
     planned = {t.key for t in tasks}
@@ -645,7 +733,87 @@ def run_study(
         for t in tasks
     )
     root = Path(root).resolve()
-    return StudyRun(study=study.name, root=root, scheduler=scheduler, records=records)
+    return StudyRun(
+        study=study.name, root=root, scheduler=scheduler, records=records, damaged=tuple(damaged)
+    )
+
+
+def _damaged_results(tasks: Sequence[Task]) -> list[tuple[Path, str]]:
+    """Existing results that fail :func:`verify_result` or hold another stage's result.
+
+    Each is moved aside to ``<key>.h5.damaged`` (kept for inspection, no longer
+    counted as done); returns (path, reason naming the file) for each.
+    """
+    out = []
+    for task in tasks:
+        if not task.path.is_file():
+            continue
+        try:
+            stage = verify_result(task.path)
+        except DataFormatError as exc:
+            if not is_complete(task.path):
+                continue  # never completed: simply not done (and overwritten when it is)
+            reason = str(exc)
+        else:
+            if not stage or stage == task.stage:
+                continue
+            reason = f"{task.path}: holds a result of stage {stage!r}, not {task.stage!r}"
+        aside = task.path.with_name(task.path.name + ".damaged")
+        try:
+            os.replace(task.path, aside)
+        except OSError:  # e.g. a read-only folder: the recomputed result replaces it
+            pass
+        else:
+            reason += f" (moved to {aside.name})"
+        out.append((task.path, reason))
+    return out
+
+
+def _temporaries(root: Path) -> list[tuple[Path, str, str]]:
+    """(path, stage, key) of every temporary file a writer of ``root`` may leave."""
+    found = []
+    for path in root.glob("results/*/.*.tmp"):  # .<key>.h5.<random>.tmp (save_result)
+        found.append((path, path.parent.name, path.name[1:].partition(".")[0]))
+    for folder in ("failures", "timings"):  # <key>.<pid>.tmp (_write_side)
+        for path in root.glob(f"{folder}/*/*.tmp"):
+            found.append((path, path.parent.name, path.name.partition(".")[0]))
+    for path in root.glob("scratch/*/*/.*.tmp"):  # a checkpoint being written
+        found.append((path, path.parent.parent.name, path.parent.name))
+    return found
+
+
+def remove_stale_temporaries(root: str | Path, before: float) -> list[Path]:
+    """Remove the temporary files of killed writers under ``root``; return them.
+
+    A file is stale if it was last modified before ``before`` (a timestamp: the
+    current run's start) and the lock of its task is free (its writer is dead);
+    a file of a live writer in another run is left alone.
+    """
+    from filelock import FileLock, Timeout
+
+    removed = []
+    root = Path(root)
+    for path, stage, key in _temporaries(root):
+        try:
+            if path.stat().st_mtime >= before:
+                continue
+        except OSError:
+            continue
+        lock_file = root / "locks" / stage / f"{key}.lock"
+        lock = FileLock(str(lock_file))
+        try:
+            lock_file.parent.mkdir(parents=True, exist_ok=True)
+            lock.acquire(timeout=0)
+        except (Timeout, OSError):  # a live writer holds it, or a folder we cannot write
+            continue
+        try:
+            path.unlink(missing_ok=True)
+            removed.append(path)
+        except OSError:
+            pass
+        finally:
+            lock.release()
+    return removed
 
 
 def _run_dask(

@@ -28,6 +28,7 @@ from typing import Literal
 
 import numpy as np
 
+from forcespace.datachecks import require_finite
 from forcespace.errors import DataFormatError, ParameterError
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.progress import ProgressCallback, report
@@ -43,7 +44,14 @@ from forcespace.tiling.network import (
 from forcespace.tiling.planarize import find_crossings, planarize
 from forcespace.units import stress_to_code
 
-__all__ = ["ForceTiling", "TilingParams", "build_tiling", "build_tilings", "rescale_tiling"]
+__all__ = [
+    "ForceTiling",
+    "TilingParams",
+    "build_tiling",
+    "build_tilings",
+    "check_snapshot_finite",
+    "rescale_tiling",
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -280,6 +288,28 @@ def rescale_tiling(tiling: ForceTiling, force_scale: float) -> ForceTiling:
     )
 
 
+#: The snapshot data a tiling reads, checked finite before any tiling is built.
+_FINITE_FIELDS = (
+    "positions",
+    "radii",
+    "box_size",
+    "le_offset",
+    "force_contact",
+    "force_repulsion",
+    "force_lubrication",
+    "drag_force",
+    "drag_torque",
+)
+
+
+def check_snapshot_finite(snapshot: object, label: str = "snapshot") -> None:
+    """Raise :class:`DataFormatError` ``"{label}: positions[i, j] = nan: non-finite value"``
+    for the first NaN or infinity in the data a tiling reads (positions, radii, box,
+    pair forces, drag), so bad data is named, not misdiagnosed downstream."""
+    for name in _FINITE_FIELDS:
+        require_finite(getattr(snapshot, name), f"{label}: {name}")
+
+
 def _state_key(snapshot: object) -> tuple[int, float, float]:
     radii = np.asarray(snapshot.radii)  # type: ignore[attr-defined]
     box = np.asarray(snapshot.box_size)  # type: ignore[attr-defined]
@@ -313,6 +343,7 @@ def build_tiling(snapshot: object, params: TilingParams | None = None) -> ForceT
     Use :func:`build_tilings` to share one force scale over a state point's frames.
     """
     params = TilingParams() if params is None else params
+    check_snapshot_finite(snapshot)
     raw = _raw_tiling(snapshot, params)
     return rescale_tiling(raw, _scale_for([raw], params))
 
@@ -321,15 +352,22 @@ def build_tilings(
     snapshots: Sequence[object],
     params: TilingParams | None = None,
     progress: ProgressCallback | None = None,
+    labels: Sequence[str] | None = None,
 ) -> tuple[ForceTiling, ...]:
     """Tilings of many snapshots, one force scale per state point (decision 7).
 
     State points are the distinct (N, phi, imposed sigma) of the snapshots; for
     ``scale="sigma_box"`` each gets the constant that makes its mean Gamma_yy equal
     ``sigma_box``. The raw ratio Gamma_yy/(L sigma_xy) is kept in ``stress_ratio``.
+    Every snapshot is first checked finite (:func:`check_snapshot_finite`); ``labels``
+    name them in that error (default ``"snapshot k"``; e.g. a file and its dataset).
     """
     params = TilingParams() if params is None else params
     total = len(snapshots)
+    if labels is None:
+        labels = [f"snapshot {k}" for k in range(total)]
+    for snap, label in zip(snapshots, labels, strict=True):
+        check_snapshot_finite(snap, label)
     raw: list[ForceTiling] = []
     for k, snap in enumerate(snapshots):
         raw.append(_raw_tiling(snap, params))
