@@ -58,8 +58,11 @@ class Inputs:
 
 @pytest.fixture(scope="module")
 def saved_results(tmp_path_factory: pytest.TempPathFactory) -> dict[str, bytes]:
-    """A small ForceTiling and the analytic zero potential, saved once (bytes)."""
+    """A small ForceTiling, the analytic zero potential and a trajectory without
+    snapshots, saved once (their bytes)."""
     from forcespace.potential.analytic import zero_potential
+    from forcespace.suspension.params import SuspensionParams
+    from forcespace.suspension.run import simulate
     from forcespace.tiling.build import TilingParams, build_tiling
     from forcespace.tiling.synthetic import random_snapshot
 
@@ -67,7 +70,15 @@ def saved_results(tmp_path_factory: pytest.TempPathFactory) -> dict[str, bytes]:
     snap = random_snapshot(60, np.random.default_rng(3))
     tiling = build_tiling(snap, TilingParams()).save(folder / "tiling.h5")
     potential = zero_potential().save(folder / "potential.h5")
-    return {"tiling.h5": tiling.read_bytes(), "potential.h5": potential.read_bytes()}
+    params = SuspensionParams(
+        n_particles=16, phi=0.5, equilibration_strain=0.002, n_snapshots=0, solver="splu"
+    )
+    empty = simulate(params).save(folder / "empty.h5")
+    return {
+        "tiling.h5": tiling.read_bytes(),
+        "potential.h5": potential.read_bytes(),
+        "empty.h5": empty.read_bytes(),
+    }
 
 
 @pytest.fixture
@@ -390,7 +401,24 @@ CASES: dict[str, Case] = {
         lambda c: ["run", "no-such-study", "--dry-run"],
         ("no-such-study", "no such study file", "demo, paper, tiny"),
     ),
+    "run --workers 0": (
+        lambda c: ["run", str(c.study), "--root", str(c.out / "root"), "--workers", "0"],
+        ("--workers=0", "at least 1"),
+    ),
+    "demo --workers -2": (
+        lambda c: ["demo", "--root", str(c.out / "demo"), "--workers", "-2"],
+        ("--workers=-2", "at least 1"),
+    ),
+    "tile a trajectory without snapshots": (
+        lambda c: ["tile", str(_empty_trajectory(c)), "-o", str(c.out / "tilings")],
+        ("empty.h5", "no snapshot to tile"),
+    ),
 }
+
+
+def _empty_trajectory(c: Inputs) -> Path:
+    """A valid trajectory file that holds a rheology series but no snapshot."""
+    return c.inp / "empty.h5"
 
 
 @pytest.mark.parametrize("name", sorted(CASES))

@@ -13,6 +13,7 @@ import argparse
 from pathlib import Path
 
 from forcespace.commands._config import BAR_FORMAT, check_output, keep_study_file, starting_line
+from forcespace.errors import ParameterError
 
 NAME = "demo"
 HELP = "run the built-in demo study end to end (10-17 minutes on 2 cores) and build its report"
@@ -48,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.study.pipeline import PIPELINE, REGISTRY
     from forcespace.study.runner import run_study
 
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers={args.workers} must be at least 1")
     root = check_output(args.root, folder=True).resolve()
     copy = keep_study_file(study_path(args.study), root, replace=False)
     study = load_study(copy, registry=REGISTRY)

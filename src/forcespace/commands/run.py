@@ -181,6 +181,8 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.study.config import load_study
     from forcespace.study.runner import StudyIncomplete, plan_study, run_study
 
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers={args.workers} must be at least 1")
     pipeline, registry = load_pipeline()
     args.study = study_file(args.study)
     study = load_study(args.study, registry=registry)

@@ -101,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
     check_output(args.output, folder=True)
     snaps, note = _snapshots(args)
     if not snaps:
-        raise DataFormatError("no snapshot to tile")
+        source = args.trajectory if args.trajectory is not None else args.lfdem[0]
+        raise DataFormatError(f"{source}: no snapshot to tile")
     progress, close = (None, lambda: None) if args.no_progress else tqdm_progress("tile")
     try:
         source = args.trajectory or args.lfdem[0]
