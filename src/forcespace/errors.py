@@ -23,5 +23,17 @@ class ConvergenceError(ForcespaceError, RuntimeError):
     """An iterative computation (solver, fit, root finder) failed to converge."""
 
 
+class ShearJammedError(ConvergenceError):
+    """A stress-controlled simulation stopped flowing: its strain stalled or went back."""
+
+
+class ContactOverlapError(ConvergenceError):
+    """Contacts overlap far past the spring model's validity: k_n is too small."""
+
+
+class TaskTimeoutError(ConvergenceError):
+    """A study task ran past the runner's per-task time limit."""
+
+
 class IncompleteResultError(DataFormatError):
     """A result file exists but was never marked complete (e.g. its writer was killed)."""

@@ -8,6 +8,12 @@ tangential springs, time series, RNG state) is written atomically every
 ``checkpoint_interval`` strain, and an existing checkpoint is resumed: a run killed
 at any moment and restarted ends bit for bit identical to an uninterrupted one.
 
+Faults (:mod:`forcespace.suspension.faults`): a stress-controlled run that stops
+flowing ends with :class:`~forcespace.errors.ShearJammedError`, one whose overlaps
+pass ``overlap_error_factor`` x ``max_overlap`` with
+:class:`~forcespace.errors.ContactOverlapError` (naming k_n and a value to try); an
+overlap above ``max_overlap`` alone is a warning and ``overlap_ok = False``.
+
 >>> from forcespace.suspension.params import SuspensionParams
 >>> p = SuspensionParams(n_particles=40, phi=0.5, sigma=10.0, equilibration_strain=0.002,
 ...                      n_snapshots=1, disp_max=2e-3)
@@ -28,9 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
-from forcespace.errors import ConvergenceError, DataFormatError
+from forcespace.errors import DataFormatError
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
+from forcespace.suspension.faults import OVERLAP_ERROR_FACTOR, FlowWatch, check_overlap
 from forcespace.suspension.initial import random_configuration
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.resistance import resolve_solver
@@ -44,9 +51,6 @@ from forcespace.suspension.snapshot import Snapshot
 from forcespace.suspension.step import Engine, Model, State, initial_state, step_forward
 
 __all__ = ["Trajectory", "simulate"]
-
-_JAM_STEPS = 20_000  # a run whose strain moves less than _JAM_STRAIN in this many steps stops
-_JAM_STRAIN = 1e-6
 
 _STATE_ARRAYS = (
     "positions",
@@ -92,8 +96,17 @@ def simulate(
     params: SuspensionParams,
     progress: ProgressCallback | None = None,
     checkpoint: str | Path | None = None,
+    *,
+    overlap_error_factor: float = OVERLAP_ERROR_FACTOR,
+    jam_limits: dict[str, float] | None = None,
 ) -> Trajectory:
-    """Run the simulator (module docstring); ``checkpoint`` enables checkpoint/resume."""
+    """Run the simulator (module docstring); ``checkpoint`` enables checkpoint/resume.
+
+    ``overlap_error_factor``: an overlap above this many times ``params.max_overlap``
+    ends the run; ``jam_limits``: fields of :class:`~forcespace.suspension.faults.FlowWatch`
+    that replace the shear-jam defaults (``expected_strain``, ``min_advance``,
+    ``window_steps``, ``min_net_strain``). Neither changes a run that does not fail.
+    """
     model = Model.from_params(params)
     solver = resolve_solver(params.solver, params.n_particles)
     rng = np.random.default_rng(params.seed)
@@ -113,7 +126,7 @@ def simulate(
         params.checkpoint_interval
     )
     warned = False
-    jam_strain = state.strain
+    watch: FlowWatch | None = None
     while True:
         snap_due = len(snaps) < n_snap and state.strain >= (
             params.equilibration_strain + len(snaps) * params.snapshot_strain_interval
@@ -121,6 +134,13 @@ def simulate(
         record = state.step % params.record_interval == 0
         ev = engine.evaluate(state, check_residual=record)
         max_ov = max(max_ov, ev.max_overlap)
+        check_overlap(
+            ev.max_overlap, params.max_overlap, model.kn, state.strain, overlap_error_factor
+        )
+        if watch is None and params.stress_controlled:
+            watch = FlowWatch.start(
+                state.strain, state.time, state.step, ev.shear_rate, **(jam_limits or {})
+            )
         if max_ov > params.max_overlap and not warned:
             warnings.warn(
                 f"largest overlap {max_ov:.4f} a exceeds max_overlap={params.max_overlap}: "
@@ -148,13 +168,8 @@ def simulate(
         if len(snaps) >= n_snap and state.strain >= total:
             break
         state = step_forward(state, ev, engine, params.integrator)
-        if state.step % _JAM_STEPS == 0:
-            if abs(state.strain - jam_strain) < _JAM_STRAIN:
-                raise ConvergenceError(
-                    f"strain advanced by less than {_JAM_STRAIN} in {_JAM_STEPS} steps "
-                    f"(at strain {state.strain:.4f}, rate {ev.shear_rate:.3g}): shear jammed?"
-                )
-            jam_strain = state.strain
+        if watch is not None:
+            watch = watch.update(state.strain, state.time, state.step)
         if ck is not None and state.strain >= next_ck:
             _save_checkpoint(ck, params, state, rows, parts, len(snaps), rng, max_ov)
             next_ck += params.checkpoint_interval
