@@ -29,6 +29,9 @@ points that reproduce the data's peak and half-width exactly. Data with a
 Gaussian peak drive it towards a -> 0 (the form's Gaussian limit
 1 + C e^{1/a} exp(-b h^2 / a^2)), where C and a are degenerate; the fit then stops
 at its evaluation limit with ``converged=False``, while H and xi stay well defined.
+A fit whose optimum sits on a bound of (C, a, b) (C = 0: no peak; a at its floor
+1e-2: the Gaussian limit) is a boundary value, not a least-squares minimum: it too
+is reported with ``converged=False`` and a message naming the parameter.
 
 >>> h, xi, i = clustering_measures(5.17576, 0.438877, 43.8752)
 >>> round(h, 3), round(xi, 6), round(i, 5)
@@ -167,6 +170,15 @@ def _initial_guesses(r: np.ndarray, y: np.ndarray) -> list[tuple[float, float, f
 
 _LOWER = np.array([0.0, 1e-2, 1e-6])
 _UPPER = np.array([np.inf, 1e3, np.inf])
+_NAMES = ("C", "a", "b")
+
+
+def _on_bounds(sol_x: np.ndarray, active_mask: np.ndarray) -> tuple[str, ...]:
+    """Names of the parameters at a bound (scipy's ``active_mask``, or within 1e-9 rel.)."""
+    near_lo = sol_x <= _LOWER + 1e-9 * np.maximum(np.abs(_LOWER), 1e-12)
+    near_hi = np.isfinite(_UPPER) & (sol_x >= _UPPER * (1 - 1e-9))
+    hit = (np.asarray(active_mask) != 0) | near_lo | near_hi
+    return tuple(n for n, h in zip(_NAMES, hit) if h)
 
 
 def _least_squares(
@@ -176,12 +188,13 @@ def _least_squares(
     sig: np.ndarray,
     starts: list[tuple[float, float, float]],
     max_nfev: int = 400,
-) -> tuple[float, np.ndarray, np.ndarray, bool] | None:
-    """Best (chi2, popt, pcov, converged) over the starting points, or None.
+) -> tuple[float, np.ndarray, np.ndarray, bool, tuple[str, ...]] | None:
+    """Best (chi2, popt, pcov, converged, bound) over the starting points, or None.
 
     Bounded trust-region least squares (scipy ``least_squares``, ``trf``) on the
     weighted residuals; pcov = (J^T J)^-1 at the optimum. A start that hits
-    ``max_nfev`` still counts, with ``converged=False``.
+    ``max_nfev`` still counts, with ``converged=False``. ``bound`` names the
+    parameters of the best point that sit on a bound (:func:`_on_bounds`).
     """
 
     h2, w = _annulus_nodes(r_lo, r_hi)
@@ -197,7 +210,7 @@ def _least_squares(
         cols = (np.expm1(u) @ w, -(g @ w), -((g * h2) @ w))
         return np.column_stack(cols) / sig[:, None]
 
-    best: tuple[float, np.ndarray, np.ndarray, bool] | None = None
+    best: tuple[float, np.ndarray, np.ndarray, bool, tuple[str, ...]] | None = None
     for p0 in starts:
         x0 = np.clip(np.asarray(p0, dtype=float), _LOWER, _UPPER - 1e-9)
         try:
@@ -218,7 +231,7 @@ def _least_squares(
         except np.linalg.LinAlgError:
             continue
         if np.all(np.isfinite(pcov)) and np.isfinite(chi2) and (best is None or chi2 < best[0]):
-            best = (chi2, sol.x, pcov, bool(sol.status > 0))
+            best = (chi2, sol.x, pcov, bool(sol.status > 0), _on_bounds(sol.x, sol.active_mask))
     return best
 
 
@@ -251,7 +264,14 @@ def fit_clustering(
     best = _least_squares(r_lo, r_hi, y, sig, _initial_guesses(0.5 * (r_lo + r_hi), y))
     if best is None:
         return ClusteringFit.failed(fit_h_max, "least squares did not converge")
-    chi2, popt, pcov, converged = best
+    chi2, popt, pcov, converged, bound = best
+    notes = [] if converged else ["stopped at the evaluation limit"]
+    if bound:  # a boundary value, not a least-squares minimum
+        notes.append(
+            "on its bound: " + ", ".join(f"{n} = {popt[_NAMES.index(n)]:.6g}" for n in bound)
+        )
+    converged = converged and not bound
+    message = "; ".join(notes)
     c, a, b = (float(v) for v in popt)
     values = np.array(clustering_measures(c, a, b))
     jac = np.empty((3, 3))
@@ -295,7 +315,7 @@ def fit_clustering(
         chi2=chi2,
         dof=int(y.size - 3),
         converged=converged,
-        message="" if converged else "stopped at the evaluation limit",
+        message=message,
         peak_height_boot_err=float(boot_err[0]),
         xi_hwhm_boot_err=float(boot_err[1]),
         intensity_boot_err=float(boot_err[2]),
