@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from forcespace.commands._config import check_output
-from forcespace.errors import DataFormatError
+from forcespace.errors import DataFormatError, ParameterError
 
 NAME = "tile"
 HELP = "force tilings of a trajectory or of LF_DEM par_/int_ files"
@@ -43,6 +43,7 @@ FRAME_COLUMNS = (
     "drag_correction",
     "torque_asymmetry",
     "period_error",
+    "folded",
 )
 MEAN_COLUMNS = ("n_v", "sigma", "pressure", "n1", "area", "rho_v", "mu", "stress_ratio")
 
@@ -65,20 +66,48 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="force scale of the heights (decision 7: sigma_box)",
     )
     parser.add_argument("--min-force", type=float, default=0.0, help="edge threshold [F0]")
+    parser.add_argument(
+        "--strain-min",
+        type=float,
+        default=None,
+        metavar="GAMMA",
+        help="tile only the frames at strain >= GAMMA (e.g. past the start-up transient)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
 
 
 def _snapshots(args: argparse.Namespace) -> tuple[tuple, str]:
+    """The frames to tile (those at strain >= ``--strain-min``) and a note on the input."""
     if (args.trajectory is None) == (args.lfdem is None):
         raise DataFormatError("give either a trajectory file or --lfdem PAR INT")
+    if args.strain_min is not None and not math.isfinite(args.strain_min):
+        raise ParameterError(f"--strain-min={args.strain_min} must be a finite number")
     if args.lfdem is not None:
         from forcespace.io.lfdem import load_lfdem
 
         run = load_lfdem(*args.lfdem)
-        return run.snapshots, f", {sum(run.n_repaired)} contact signs repaired"
-    from forcespace.suspension.run import Trajectory
+        snaps, worst = run.snapshots, run.drag_error_max
+    else:
+        from forcespace.suspension.run import Trajectory
 
-    return Trajectory.load(args.trajectory).snapshots, ""
+        snaps, worst = Trajectory.load(args.trajectory).snapshots, None
+    keep = [
+        k for k, s in enumerate(snaps) if args.strain_min is None or s.strain >= args.strain_min
+    ]
+    if snaps and not keep:
+        strains = [s.strain for s in snaps]
+        raise ParameterError(
+            f"--strain-min={args.strain_min}: no frame at or above it (frames span strain "
+            f"{min(strains):.4g} to {max(strains):.4g})"
+        )
+    skipped = len(snaps) - len(keep)
+    note = f", {skipped} frames below strain {args.strain_min} skipped" if skipped else ""
+    if worst is not None:
+        note += f", {sum(run.n_repaired[k] for k in keep)} contact signs repaired"
+        if keep:
+            k = max(keep, key=lambda k: worst[k])
+            note += f", worst drag mismatch left {worst[k]:.3g} rms|d| (frame {k})"
+    return tuple(snaps[k] for k in keep), note
 
 
 def _write_csv(path: Path, header: tuple[str, ...], rows: list[list[object]]) -> None:
@@ -137,6 +166,16 @@ def run(args: argparse.Namespace) -> int:
     nv = np.mean([t.n_v for t in tilings])
     print(
         f"tiled {len(tilings)} frames into {out}: mean N_v {nv:.1f}, mean mu {mu:.4f}, "
-        f"{sum(t.n_crossings for t in tilings)} crossings{note}"
+        f"{sum(t.n_crossings for t in tilings)} crossings{note}{_folded_note(tilings)}"
     )
     return 0
+
+
+def _folded_note(tilings: tuple) -> str:
+    """``"; 2 folded frames (det sigma~ < 0): 0, 3"`` or ``""``: frames whose balanced
+    stress has a negative determinant (a folded tiling, e.g. a random start at strain 0)."""
+    bad = [k for k, t in enumerate(tilings) if t.folded]
+    if not bad:
+        return ""
+    shown = ", ".join(str(k) for k in bad[:10]) + (", ..." if len(bad) > 10 else "")
+    return f"; {len(bad)} folded frame(s) (det sigma~ < 0, try --strain-min): {shown}"

@@ -140,6 +140,16 @@ class ForceTiling(Result):
 
     SCHEMA_VERSION = 1
 
+    @property
+    def folded(self) -> bool:
+        """det sigma~ < 0: the tiling is folded (its tiles overlap with both orientations).
+
+        A = L_x L_y det sigma~ (module docstring) is then the area of a box turned
+        inside out (``area`` stores |A|): the balanced stress is not that of a
+        sheared, compressed packing. Typical of a random-start frame at strain 0.
+        """
+        return bool(np.linalg.det(self.sigma_tilde) < 0.0)
+
     def tile(self, node: int) -> np.ndarray:
         """(k, 2) the polygon of node ``node`` (its force polygon), counter-clockwise."""
         return self.tile_vertices[self.tile_offsets[node] : self.tile_offsets[node + 1]]
