@@ -77,6 +77,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="stop at the first failed task (default: run every task that does not need it, "
         "then exit with status 1 naming the failures)",
     )
+    parser.add_argument(
+        "--task-timeout",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="time limit of each task: a task still running after it fails (recorded like "
+        "any failed task, the others go on; a simulation resumes from its checkpoint on a "
+        "rerun); default: none",
+    )
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
     parser.add_argument(
         "--no-report",
@@ -245,6 +254,7 @@ def run(args: argparse.Namespace) -> int:
             priority=priority,
             keep_going=not args.fail_fast,
             notify=_warn,
+            task_timeout=args.task_timeout,
         )
     except StudyIncomplete as exc:
         if close is not None:

@@ -57,7 +57,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from forcespace.errors import ConvergenceError, DataFormatError, ParameterError
+from forcespace.errors import ConvergenceError, DataFormatError, ParameterError, TaskTimeoutError
 from forcespace.io.hdf5 import is_complete, load_result, save_result, verify_result
 from forcespace.params import Params
 from forcespace.progress import ProgressCallback, report
@@ -319,20 +319,67 @@ def plan_study(study: Study, stages: Sequence[Stage], root: str | Path) -> tuple
     return tuple(tasks)
 
 
+class TaskDeadline:
+    """A task's progress callback that ends the task once its time limit has passed.
+
+    Every long stage reports progress through its callback (steps, frames, sweeps),
+    so the check costs one clock read per report: once ``limit_s`` seconds of wall
+    time have passed since the deadline was made, the next report raises
+    :class:`~forcespace.errors.TaskTimeoutError` (a failed task: the runner records
+    it and the other tasks go on; a simulation's checkpoint stays in its scratch
+    folder, so a rerun with a longer limit resumes it). Reports go on to ``inner``
+    (``None``: nowhere). A computation that reports nothing is not bounded.
+    """
+
+    def __init__(self, inner: ProgressCallback | None, label: str, limit_s: float) -> None:
+        self.inner = inner
+        self.label = label
+        self.limit_s = float(limit_s)
+        self.deadline = time.monotonic() + self.limit_s
+
+    def __call__(self, done: int, total: int, info: str = "") -> None:
+        if time.monotonic() > self.deadline:
+            at = f" at {done}/{total}" + (f" ({info})" if info else "")
+            raise TaskTimeoutError(
+                f"{self.label}: over the task time limit of {self.limit_s:g} s{at}; "
+                "raise --task-timeout, or check the point (a stuck or jammed run?)"
+            )
+        if self.inner is not None:
+            self.inner(done, total, info)
+
+
+def require_timeout(task_timeout: float | None) -> None:
+    """Raise ParameterError unless ``task_timeout`` is None or a positive finite number."""
+    if task_timeout is None:
+        return
+    if (
+        isinstance(task_timeout, bool)
+        or not isinstance(task_timeout, (int, float))
+        or not (math.isfinite(task_timeout) and task_timeout > 0)
+    ):
+        raise ParameterError(
+            f"task_timeout={task_timeout!r} must be a positive number of seconds (or None)"
+        )
+
+
 def execute_task(
     task: Task,
     compute: Callable[[TaskContext], Result],
     *_dependencies: Any,
     progress: ProgressCallback | None = None,
+    timeout_s: float | None = None,
 ) -> str:
     """Compute and save the task under its lock (:func:`task_lock`); return the key.
 
     If another run into the same root holds the lock, wait for it; a result it
-    completed meanwhile is taken as it is, not computed again.
+    completed meanwhile is taken as it is, not computed again. ``timeout_s``: the
+    task's time limit, counted from the start of its computation (:class:`TaskDeadline`).
     """
     with task_lock(task, progress):
         if is_complete(task.path):  # computed by another run while this one waited
             return task.key
+        if timeout_s is not None:
+            progress = TaskDeadline(progress, task.label, timeout_s)
         return _compute_task(task, compute, progress=progress)
 
 
@@ -626,6 +673,7 @@ def run_study(
     priority: Mapping[StatePoint, float] | None = None,
     keep_going: bool = True,
     notify: Callable[[str], None] | None = None,
+    task_timeout: float | None = None,
 ) -> StudyRun:
     """Run every task of ``study`` whose complete result is not yet under ``root``.
 
@@ -646,12 +694,16 @@ def run_study(
     with ``keep_going`` every task that does not need it still runs (except after
     :data:`FATAL_ERRORS`: a damaged input or an impossible setting), and
     :class:`StudyIncomplete` is raised at the end, naming the failures; without it
-    the first failure is raised at once and the rest cancelled. Results already
+    the first failure is raised at once and the rest cancelled. ``task_timeout``
+    [s]: each task's time limit (:class:`TaskDeadline`; ``None``: none), so that one
+    stuck point cannot hold a worker for ever; a task past it fails like any other
+    (:class:`~forcespace.errors.TaskTimeoutError`). Results already
     written stay valid for the next run, which retries what failed. ``notify(line)``
     receives one line per damaged result found, which is recomputed (module
     docstring); they are also in :attr:`StudyRun.damaged`.
     """
     started = time.time()
+    require_timeout(task_timeout)
     by_name = {s.name: s for s in stages}
     tasks = plan_study(study, stages, root)
     for stage in stages:
@@ -696,7 +748,12 @@ def run_study(
                 errors[task.key] = _UPSTREAM_FAILED  # not run
                 continue
             try:
-                execute_task(task, by_name[task.stage].compute, progress=tally.inner(task))
+                execute_task(
+                    task,
+                    by_name[task.stage].compute,
+                    progress=tally.inner(task),
+                    timeout_s=task_timeout,
+                )
             except Exception as exc:
                 if not keep_going or isinstance(exc, FATAL_ERRORS):
                     raise
@@ -707,7 +764,7 @@ def run_study(
     elif pending:
         _run_dask(
             pending, by_name, scheduler, tally, n_workers, priority or {},
-            errors if keep_going else None,
+            errors if keep_going else None, task_timeout,
         )  # fmt: skip
     failures: list[tuple[str, BaseException]] = []
     blocked: list[str] = []
@@ -824,6 +881,7 @@ def _run_dask(
     n_workers: int | None,
     priority: Mapping[StatePoint, float],
     errors: dict[str, BaseException] | None = None,
+    task_timeout: float | None = None,
 ) -> None:
     """Submit the pending tasks to a Dask cluster, upstream futures as dependencies.
 
@@ -874,6 +932,7 @@ def _run_dask(
                 by_name[task.stage].compute,
                 *deps,
                 progress=inner,
+                timeout_s=task_timeout,
                 key=f"{task.stage}-{task.key}",
                 pure=False,
                 priority=weight(task),
