@@ -110,7 +110,12 @@ def starting_line(study: Any, n_done: int, n_tasks: int, workers: int | None) ->
     """
     if n_done == n_tasks:
         return "nothing to compute"
-    n_workers = workers or len(os.sched_getaffinity(0))
+    if workers:
+        n_workers = workers
+    elif hasattr(os, "sched_getaffinity"):
+        n_workers = len(os.sched_getaffinity(0))
+    else:  # pragma: no cover - not Linux
+        n_workers = os.cpu_count() or 1
     line = (
         f"starting {n_tasks - n_done} tasks (a first run compiles the numba kernels: "
         "a minute or more)"
