@@ -331,9 +331,8 @@ class TaskDeadline:
     (``None``: nowhere). A computation that reports nothing is not bounded.
     """
 
-    def __init__(self, inner: ProgressCallback | None, label: str, limit_s: float) -> None:
+    def __init__(self, inner: ProgressCallback | None, limit_s: float) -> None:
         self.inner = inner
-        self.label = label
         self.limit_s = float(limit_s)
         self.deadline = time.monotonic() + self.limit_s
 
@@ -341,7 +340,7 @@ class TaskDeadline:
         if time.monotonic() > self.deadline:
             at = f" at {done}/{total}" + (f" ({info})" if info else "")
             raise TaskTimeoutError(
-                f"{self.label}: over the task time limit of {self.limit_s:g} s{at}; "
+                f"over the task time limit of {self.limit_s:g} s{at}; "
                 "raise --task-timeout, or check the point (a stuck or jammed run?)"
             )
         if self.inner is not None:
@@ -379,7 +378,7 @@ def execute_task(
         if is_complete(task.path):  # computed by another run while this one waited
             return task.key
         if timeout_s is not None:
-            progress = TaskDeadline(progress, task.label, timeout_s)
+            progress = TaskDeadline(progress, timeout_s)
         return _compute_task(task, compute, progress=progress)
 
 
