@@ -295,7 +295,8 @@ PLANTED_CORR = dict(h_max=6.0, bin_width=0.1, radial_max=6.0, lobe_r_max=5.0, n_
 INVERSION = dict(
     n_iterations=1, chi2_target=1e-3, r_min=0.0, r_max=5.0, core="paper", alpha=0.5,
     n_sweeps=300, n_tune_sweeps=50, n_saved_frames=300, jump_fraction=0.0,
-)  # fmt: skip
+    start="pmf", backtrack=False, max_step=1.0, basis_dr=0.5,
+)  # fmt: skip  # the textbook IMC from the PMF, one full Newton step
 
 
 def v_true(hx: np.ndarray, hy: np.ndarray) -> np.ndarray:

@@ -4,10 +4,11 @@ Why: V2 = -ln(g2/g2bar) is a potential of mean force, the pair potential only at
 density (METHODS.md 11.1). At the density of the tiling vertices the Monte Carlo of V2
 does not give g2 back. By Henderson's theorem (Phys. Lett. A 49, 197 (1974)) the pair
 potential that does, at the data's density and box, is unique up to a constant; this
-module finds it by iteration, starting from V2.
+module finds it by iteration.
 
-The potential family. The bare potential V0 (tabulated on the g2 bins, with the seed's
-hard core and Fermi cut-off F_c) is corrected by a smooth sum of basis functions,
+The potential family. A starting table V0 on the g2 bins (``start``: the potential of
+mean force -ln g2, the paper's V2, or zero, the ideal gas), with the seed's hard core and
+Fermi cut-off F_c, is corrected by a smooth sum of basis functions,
 
     V_lambda(h) = V0(h) + F_c(|h|) sum_b lambda_b phi_b(h),
     phi_b(h) = Lambda((r - r_k)/dr) Lambda((theta - theta_j)/dtheta),   b = (k, j),
@@ -34,16 +35,32 @@ The updates (at fixed N_v and box, the NVT ensemble of the data's tiling box):
   Chem. 24, 1624 (2003)) in the same basis: Delta lambda_b = alpha ln(<T_b>/T*_b), the
   diagonal (ideal-gas) approximation of C.
 
-Every step is capped at ``max_step`` (the largest |Delta lambda|); a step that raises
-the chi2 is taken back and halved. Each iteration is judged by the chi2 of the sampled g2
+Every step is capped at ``max_step`` (the largest |Delta lambda|, a trust region); with
+``backtrack``, a step that raises the chi2, or whose chain did not converge, is taken
+back and halved, and the chain goes on from the configuration of the last accepted
+sample. Why the start and the trust region
+matter on tiling data (docs/theory.md): the target g2 has a clustering peak of height
+30-170 and 6-12 excess neighbours within |h| < 3, and potentials near it sit at a
+collapse of the vertex gas; any attractive start (the PMF, even 0.1 times it) collapses
+at once and a collapsed chain does not dissolve when the potential is weakened, while
+small Newton steps from the ideal gas approach the target from the fluid side.
+
+Each iteration is judged by the chi2 of the sampled g2
 against the data's on the comparison bins (:func:`~forcespace.montecarlo.compare.g2_chi2`,
 errors of both: the data's frame-to-frame standard errors, the Monte Carlo's block
 bootstrap), and the iteration stops as soon as chi2/dof <= ``chi2_target``, not after a
 fixed count. The best potential seen is returned.
 
-The matched range is r_min <= |h| <= r_max. Inside r_min (default 0.5) the potential
-stays the paper's (V2 plus its hard core): the seed's theory leaves out the smallest force
-scales (the clustering peak of width xi ~ 0.06, seed SI), and so does the inversion.
+The matched range is r_min <= |h| <= r_max (default 0.1-5: the data's g2 is 1 within
+its errors beyond |h| ~ 3, and the clustering peak, which holds most of the structure,
+lies inside 0.5). Inside r_min the potential is the start's with the core ``core``: the
+paper's V_HC (h_HC = 0.02) or a hard disk of diameter r_min.
+
+The defaults are the protocol measured on the demo's data (docs/theory.md, section 3):
+the ideal-gas start, steps of at most 0.3 kT, backtracking, 0.2-wide radial hats. The
+paper-literal inversion does not exist (the paper uses the bare V2: ``n_iterations = 0``);
+``start = "pmf"``, ``backtrack = False``, ``max_step = 1`` is the textbook IMC, which
+the planted-potential tests use.
 """
 
 from __future__ import annotations
@@ -66,6 +83,7 @@ from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
 
 METHODS = ("imc", "ibi")
+STARTS = ("pmf", "bare", "ideal")
 WORSE = 1.05  # a chi2 this much above the last accepted one takes the step back
 
 
@@ -82,20 +100,20 @@ class RefineParams(Params):
 
     STAGE: ClassVar[str] = "refine"
 
-    n_iterations: int = 8  # most updates; 0 = the bare potential (the paper's)
+    n_iterations: int = 16  # most updates; 0 = the bare potential (the paper's)
     method: str = "imc"  # "imc" (Newton, inverse Monte Carlo) or "ibi"
     chi2_target: float = 1.5  # stop when chi2/dof of g2 is at most this
     alpha: float = 0.3  # IBI damping
-    r_min: float = 0.5  # matched range of |h| [force_scale]
-    r_max: float = 10.0
-    basis_dr: float = 0.5  # radial node spacing of the correction [force_scale]
+    r_min: float = 0.1  # matched range of |h| [force_scale]
+    r_max: float = 5.0
+    basis_dr: float = 0.2  # radial node spacing of the correction [force_scale]
     basis_n_theta: int = 8  # angular nodes on [0, pi)
     rebin: int = 2  # comparison bins: the g2 bins merged rebin x rebin
     min_counts: int = 20  # data pairs a comparison bin needs
-    max_step: float = 1.0  # largest |Delta lambda| of one update [kT]
-    backtrack: bool = False  # take back (halved) a step that raised the chi2
-    pmf_start: bool = True  # start from -ln g2 on the matched range (False: from V2)
-    core: str = "hard_disk"  # inside r_min: "hard_disk" (diameter r_min) or "paper" (V2 + V_HC)
+    max_step: float = 0.3  # largest |Delta lambda| of one update [kT]
+    backtrack: bool = True  # take back (halved) a step that raised chi2 or broke the chain
+    start: str = "ideal"  # first guess: "pmf" (-ln g2), "bare" (the paper's V2), "ideal" (V = 0)
+    core: str = "paper"  # inside r_min: "hard_disk" (diameter r_min) or "paper" (V2 + V_HC)
     jump_fraction: float = 0.5  # jump moves per vertex and sweep (see MonteCarloParams)
     n_sweeps: int = 400  # production sweeps per iteration
     n_tune_sweeps: int = 100  # tuning/equilibration sweeps per iteration
@@ -117,6 +135,7 @@ class RefineParams(Params):
         require_range("min_counts", self.min_counts, 0, None)
         require_positive("max_step", self.max_step)
         require_choice("core", self.core, ("hard_disk", "paper"))
+        require_choice("start", self.start, STARTS)
         require_range("jump_fraction", self.jump_fraction, 0.0, 10.0)
         require_range("n_sweeps", self.n_sweeps, 1, None)
         require_range("n_tune_sweeps", self.n_tune_sweeps, 0, None)
@@ -134,11 +153,18 @@ class InversionHistory(Result):
     h_x <-> h_y swapped and with h_y -> -h_y; ``step`` (n,) the largest |Delta lambda|
     applied after that sample (0 for the last); ``du_dmu``/``du_dmu_err`` (n,) the
     sampled <dU/dmu> at the data's box (METHODS.md 6.3 B); ``best`` the index of the
-    potential returned; ``converged`` whether its chi2 met ``chi2_target``. ``g_data``,
-    ``g_sampled``, ``g_sampled_err`` (n_bins,) are the comparison of the best potential.
+    potential returned (the lowest chi2 among the samples whose chain converged, if any
+    did); ``converged`` whether its chain converged and its chi2 met ``chi2_target``.
+    ``chain_converged`` (n,) each sample's :attr:`MonteCarloRun.converged` (energy n_eff
+    and drift), ``energy_drift`` (n,) its drift z-score: a collapsing chain can pass
+    through a g2 like the data's without being at equilibrium (docs/theory.md).
+    ``coefficients`` (n, n_basis) the lambda of each sampled potential
+    (:func:`iteration_potential` rebuilds it).
+    ``g_data``, ``g_sampled``, ``g_sampled_err`` (n_bins,) are the comparison of the best
+    potential.
     """
 
-    SCHEMA_VERSION: ClassVar[int] = 1
+    SCHEMA_VERSION: ClassVar[int] = 2
 
     method: str
     chi2: np.ndarray
@@ -160,6 +186,9 @@ class InversionHistory(Result):
     g_data_err: np.ndarray
     g_sampled: np.ndarray
     g_sampled_err: np.ndarray
+    chain_converged: np.ndarray
+    energy_drift: np.ndarray
+    coefficients: np.ndarray
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
 
     @property
@@ -275,6 +304,53 @@ def pmf_start(potential: EffectivePotential, target: Any, r_min: float) -> np.nd
     return v2 + radial[index]
 
 
+def _potential_params(potential: EffectivePotential) -> PotentialParams:
+    found = potential.params
+    return found if isinstance(found, PotentialParams) else PotentialParams()
+
+
+def _basis(potential: EffectivePotential, params: RefineParams) -> PolarBasis:
+    pot_params = _potential_params(potential)
+    return polar_basis(potential.x_edges, params, pot_params.h_co, pot_params.fermi_steepness)
+
+
+def starting_table(potential: EffectivePotential, target: Any, params: RefineParams) -> np.ndarray:
+    """V0 on the g2 bins for ``params.start``: -ln g2, the paper's V2, or zero."""
+    if params.start == "pmf":
+        return pmf_start(potential, target, params.r_min)
+    if params.start == "bare":
+        return np.asarray(potential.v2, dtype=float).copy()
+    return np.zeros_like(potential.v2, dtype=float)
+
+
+def _tabulate(
+    potential: EffectivePotential, target: Any, params: RefineParams, v2: np.ndarray
+) -> EffectivePotential:
+    """The inversion's table ``v2`` as a potential (F_c, core and kind of ``params``)."""
+    return potential_from_v2(
+        potential.x_edges, potential.y_edges, v2, _potential_params(potential),
+        kind=params.method, target_g2=np.asarray(target.g2, dtype=float),
+        provenance=Provenance.make("refine", params),
+        disk_diameter=params.r_min if params.core == "hard_disk" else 0.0,
+    )  # fmt: skip
+
+
+def iteration_potential(
+    potential: EffectivePotential,
+    target: Any,
+    params: RefineParams,
+    history: InversionHistory,
+    k: int,
+) -> EffectivePotential:
+    """The potential the inversion sampled at step ``k`` (the same inputs as it had)."""
+    if not 0 <= k < history.coefficients.shape[0]:
+        raise ParameterError(f"iteration {k} outside 0..{history.coefficients.shape[0] - 1}")
+    basis = _basis(potential, params)
+    start = starting_table(potential, target, params)
+    lam = np.asarray(history.coefficients[k], dtype=float)
+    return _tabulate(potential, target, params, start + (basis.shape.T @ lam).reshape(start.shape))
+
+
 def shrunk_covariance(x: np.ndarray) -> np.ndarray:
     """Covariance of the rows of ``x`` (F, n), shrunk towards its diagonal.
 
@@ -340,6 +416,8 @@ class _Sample:
     du_dmu_err: float
     acceptance: float
     final_s: np.ndarray
+    chain_converged: bool  # the chain's energy reached n_eff and did not drift
+    energy_drift: float
 
 
 def _sample(
@@ -363,7 +441,10 @@ def _sample(
         du, du_err = block_average(d, params.n_blocks)
     else:
         du, du_err = float(d.mean()), math.nan
-    return _Sample(frames_t, chi2, du, du_err, float(run.vertex_acceptance), run.final_s)
+    return _Sample(
+        frames_t, chi2, du, du_err, float(run.vertex_acceptance), run.final_s,
+        bool(run.converged), float(run.energy_drift),
+    )  # fmt: skip
 
 
 def invert_potential(
@@ -384,56 +465,60 @@ def invert_potential(
     params = RefineParams() if params is None else params
     if potential.v2.size == 0:
         raise ParameterError("the inversion needs a potential made from g2 (kind 'data')")
-    pot_params = potential.params if isinstance(potential.params, PotentialParams) else None
-    pot_params = pot_params or PotentialParams()
     mc = mc_params.replace(
         ensemble="nvt", n_sweeps=params.n_sweeps, n_tune_sweeps=params.n_tune_sweeps,
         record_every=params.record_every,
         n_saved_frames=min(params.n_saved_frames, params.n_sweeps),
         jump_fraction=params.jump_fraction,
     )  # fmt: skip
-    disk = params.r_min if params.core == "hard_disk" else 0.0
     bins = comparison_bins(target, params.rebin, params.r_min, params.r_max, params.min_counts)
-    basis = polar_basis(potential.x_edges, params, pot_params.h_co, pot_params.fermi_steepness)
+    basis = _basis(potential, params)
     n = mc.n_vertices
     area = box_area(mc.mu_init, mc.sigma)
     cell = float(potential.x_edges[1] - potential.x_edges[0]) ** 2
     g_target = np.asarray(target.g2, dtype=float)
     target_t = 0.5 * basis.values @ (g_target.ravel() * n * (n - 1) / area * cell)
-    v2 = pmf_start(potential, target, params.r_min) if params.pmf_start else potential.v2.copy()
+    start = starting_table(potential, target, params)
+    v2 = start.copy()
 
     def tabulated(v2: np.ndarray) -> EffectivePotential:
-        return potential_from_v2(
-            potential.x_edges, potential.y_edges, v2, pot_params, kind=params.method,
-            target_g2=g_target, provenance=Provenance.make("refine", params),
-            disk_diameter=disk,
-        )  # fmt: skip
+        return _tabulate(potential, target, params, v2)
 
     current = tabulated(v2)
+    lam = np.zeros(basis.n_basis)
+    coefficients: list[np.ndarray] = []
     s = initial_s
     samples: list[_Sample] = []
     steps: list[float] = []
-    accepted_v2, accepted_chi2, last_step = v2.copy(), math.inf, None
-    best, best_chi2, best_k = current, math.inf, 0
+    accepted_lam, accepted_chi2, accepted_s, last_step = lam.copy(), math.inf, s, None
+    best, best_chi2, best_k, best_trusted = current, math.inf, 0, False
     seeds = np.random.SeedSequence([mc_params.seed, 7]).generate_state(params.n_iterations + 1)
     for k in range(params.n_iterations + 1):
         sample = _sample(current, mc, target, bins, basis, params, s, int(seeds[k]))
         samples.append(sample)
+        coefficients.append(lam.copy())
         s = sample.final_s
         chi2 = sample.chi2.chi2_per_dof
         report(progress, k, params.n_iterations, f"{params.method} chi2/dof {chi2:.3g}")
-        if chi2 < best_chi2:
-            best, best_chi2, best_k = current, chi2, k
-        if chi2 <= params.chi2_target or k == params.n_iterations:
+        # a chain that did not equilibrate (a collapse under way) is no answer, however
+        # close its time average came to the data: it can be neither best nor the end
+        trusted = sample.chain_converged
+        if (trusted, -chi2) > (best_trusted, -best_chi2):
+            best, best_chi2, best_k, best_trusted = current, chi2, k, trusted
+        if (trusted and chi2 <= params.chi2_target) or k == params.n_iterations:
             steps.append(0.0)
             break
-        if params.backtrack and chi2 > WORSE * accepted_chi2 and last_step is not None:
-            # the last step made it worse: take it back, halved
+        worse = chi2 > WORSE * accepted_chi2 or not trusted
+        if params.backtrack and worse and last_step is not None:
+            # the last step made it worse or its chain did not equilibrate: take it
+            # back, halved, and go on from the accepted sample's configuration (a
+            # collapsed one need not dissolve when the potential is weakened)
             last_step = 0.5 * last_step
             delta = last_step
-            v2 = accepted_v2.copy()
+            lam = accepted_lam.copy()
+            s = accepted_s
         else:
-            accepted_v2, accepted_chi2 = v2.copy(), chi2
+            accepted_lam, accepted_chi2, accepted_s = lam.copy(), chi2, sample.final_s
             if params.method == "imc":
                 delta = newton_step(sample.frames_t, target_t)
             else:
@@ -443,8 +528,8 @@ def invert_potential(
                 delta = delta * (params.max_step / largest)
             last_step = delta
         steps.append(float(np.max(np.abs(delta))) if delta.size else 0.0)
-        v2 = v2 + (basis.shape.T @ delta).reshape(v2.shape)
-        current = tabulated(v2)
+        lam = lam + delta
+        current = tabulated(start + (basis.shape.T @ lam).reshape(start.shape))
     chosen = samples[best_k].chi2
     history = InversionHistory(
         method=params.method,
@@ -459,7 +544,10 @@ def invert_potential(
         n_basis=int(basis.n_basis),
         chi2_target=float(params.chi2_target),
         best=int(best_k),
-        converged=bool(best_chi2 <= params.chi2_target),
+        converged=bool(best_trusted and best_chi2 <= params.chi2_target),
+        chain_converged=np.array([x.chain_converged for x in samples]),
+        energy_drift=np.array([x.energy_drift for x in samples]),
+        coefficients=np.array(coefficients),
         n_v=int(n),
         sigma=float(mc.sigma),
         mu=float(mc.mu_init),

@@ -657,7 +657,7 @@ PIPELINE: tuple[Stage, ...] = (
     Stage("tile", "tile", ("simulate",), "point", compute_tile, check=check_frames),
     Stage("correlate", "correlate", ("tile",), "point", compute_correlate),
     Stage("potential", "potential", ("correlate",), "point", compute_potential),
-    Stage("refine", "refine", ("potential", "correlate", "tile"), "point", compute_refine),
+    Stage("refine", "refine", ("potential", "correlate", "tile"), "point", compute_refine, 2),
     Stage("mc", "mc", ("refine", "tile", "correlate"), "point", compute_mc, version=2),
     Stage("freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy),
     Stage("paper_route", "paper_route", ("potential", "tile"), "point", compute_paper_route),
