@@ -34,6 +34,7 @@ from forcespace.montecarlo.inversion import (
     RefineParams,
     ibi_step,
     invert_potential,
+    iteration_potential,
     newton_step,
     pmf_start,
     polar_basis,
@@ -421,3 +422,63 @@ def test_imc_is_no_worse_than_ibi_after_the_same_iterations(planted, imc, ibi):
     assert h_imc.chi2.shape == h_ibi.chi2.shape == (2,)
     assert h_imc.chi2[0] == pytest.approx(h_ibi.chi2[0])  # the same start, the same chain
     assert planted.error(best_imc)[0] <= planted.error(best_ibi)[0]
+
+
+# ----------------------------------------------------------------- the iteration's control
+
+
+def test_a_chain_that_did_not_converge_is_neither_best_nor_kept(monkeypatch):
+    """A collapsing chain can pass through a g2 like the data's (docs/theory.md 3): its
+    chi2 is low but its chain has not converged. Scripted samples (chi2 10 converged,
+    1.0 not converged, 8 converged): the second is taken back, the step halved, the chain
+    restarted from the first sample's configuration, and the third is the best, with
+    ``converged`` False (8 > chi2_target)."""
+    from forcespace.montecarlo import inversion
+
+    rng = np.random.default_rng(3)
+    target = _lobed_target(rng)
+    potential = potential_from_v2(
+        target.x_edges, target.y_edges, np.zeros_like(target.g2), PotentialParams(h_co=5.0)
+    )
+    script = [(10.0, True), (1.0, False), (8.0, True)]
+    seen_starts: list[object] = []
+
+    def fake_sample(current, mc, target_, bins, basis, params, s, seed):
+        k = len(seen_starts)
+        seen_starts.append(s)
+        chi2, ok = script[k]
+        n = bins.index.size
+        c = SimpleNamespace(chi2_per_dof=chi2, transposed=2 * chi2, mirrored=3 * chi2,
+                            n_bins=n, g_data=np.ones(n), g_data_err=np.ones(n),
+                            g_sampled=np.ones(n), g_sampled_err=np.ones(n))  # fmt: skip
+        return inversion._Sample(
+            np.zeros((4, basis.n_basis)), c, 0.0, 0.0, 0.5, np.full((2, 2), float(k)),
+            ok, 0.0 if ok else -9.0,
+        )  # fmt: skip
+
+    step = None
+
+    def fake_newton(frames_t, target_t):
+        nonlocal step
+        step = np.linspace(-2.0, 1.0, frames_t.shape[1])
+        return step
+
+    monkeypatch.setattr(inversion, "_sample", fake_sample)
+    monkeypatch.setattr(inversion, "newton_step", fake_newton)
+    mc = MonteCarloParams(n_vertices=50, ensemble="nvt", mu_init=0.45)
+    params = RefineParams(n_iterations=2, r_min=0.5, r_max=4.0, max_step=0.3, min_counts=20)
+    _, history = invert_potential(potential, target, mc, params, initial_s=np.zeros((2, 2)))
+    assert history.chain_converged.tolist() == [True, False, True]
+    assert history.best == 2 and history.converged is False
+    capped = step * (0.3 / 2.0)
+    np.testing.assert_allclose(history.coefficients[0], 0.0)
+    np.testing.assert_allclose(history.coefficients[1], capped)
+    np.testing.assert_allclose(history.coefficients[2], 0.5 * capped)
+    # the third chain restarted from the first sample's configuration, not the second's
+    np.testing.assert_array_equal(seen_starts[2], np.full((2, 2), 0.0))
+    # and the potential of any iteration is rebuilt from its coefficients
+    rebuilt = iteration_potential(potential, target, params, history, 1)
+    basis = polar_basis(potential.x_edges, params, 5.0, PotentialParams().fermi_steepness)
+    np.testing.assert_allclose(rebuilt.v2, (basis.shape.T @ capped).reshape(target.g2.shape))
+    with pytest.raises(ParameterError):
+        iteration_potential(potential, target, params, history, 3)
