@@ -69,6 +69,9 @@ from forcespace.potential import PotentialParams, effective_potential
 from forcespace.potential.invert import potential_from_v2
 from forcespace.potential.model import tabulate
 
+# the textbook IMC (full Newton steps from the PMF, as measured when this benchmark was
+# written), not the refine stage's cautious defaults for tiling data (docs/theory.md 3.1)
+TEXTBOOK = dict(start="pmf", backtrack=False, max_step=1.0, basis_dr=0.5)
 SIGMA, MU = 15.0, 0.40  # A = 1181
 DENSITY = 3000 / box_area(MU, SIGMA)  # 2.54 vertices per force scale^2
 CORR = CorrelationParams(h_max=6.0, bin_width=0.1, radial_max=6.0, lobe_r_max=5.0, n_bootstrap=0)
@@ -143,7 +146,8 @@ def main() -> None:
     invert_potential(
         effective_potential(warm_target, POT), warm_target, small,
         RefineParams(n_iterations=1, r_min=0.0, r_max=5.0, core="paper", n_sweeps=10,
-                     n_tune_sweeps=5, n_saved_frames=10, jump_fraction=0.0, min_counts=1),
+                     n_tune_sweeps=5, n_saved_frames=10, jump_fraction=0.0, min_counts=1,
+                     **TEXTBOOK),
     )  # fmt: skip
 
     data, t_data, _ = timed(monte_carlo, true, data_mc)
@@ -157,7 +161,7 @@ def main() -> None:
     params = RefineParams(
         method="imc", n_iterations=args.iterations, r_min=0.0, r_max=5.0, core="paper",
         n_sweeps=args.sweeps, n_tune_sweeps=args.tune, n_saved_frames=args.frames,
-        jump_fraction=0.0,
+        jump_fraction=0.0, **TEXTBOOK,
     )  # fmt: skip
     mc = data_mc.replace(seed=args.seed + 1)
     stamps: list[float] = []
