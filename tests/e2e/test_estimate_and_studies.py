@@ -54,7 +54,7 @@ def test_shipped_studies_load_and_the_paper_study_is_the_papers() -> None:
     assert fe.paper_n_v == (128, 256, 512, 768, 1024)
     assert fe.paper_n_mc == (50000, 50000, 50000, 37500, 25000)
     demo = _load("demo")
-    assert len(demo.grid) == 9 and demo.params_for("simulate", demo.grid[0]).n_particles <= 300
+    assert len(demo.grid) == 6 and demo.params_for("simulate", demo.grid[0]).n_particles <= 300
     with pytest.raises(Exception, match="known studies"):
         study_path("nope")
 

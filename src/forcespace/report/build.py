@@ -270,6 +270,7 @@ def _rheology_tables(results: StudyResults, summary: StudySummary) -> dict[str, 
     dst_table = Table(
         ("phi", "max S", "theory root 1", "theory root 2", "sim root 1", "sim root 2"), dst_rows
     )
+    slope_table = _simulated_slope_table(flow)
     scalars = Table(
         ("quantity", "value", "paper"),
         (
@@ -284,11 +285,42 @@ def _rheology_tables(results: StudyResults, summary: StudySummary) -> dict[str, 
         "viscosity": grid_table,
         "eta_vs_mu": grid_table,
         "mu_star": grid_table,
-        "flow_curves": grid_table,
+        "flow_curves": slope_table or grid_table,
         "mu_comparison": scalars,
         "flow_diagram": dst_table,
         "dst_condition": dst_table,
     }
+
+
+def _simulated_slope_table(flow: Any) -> Table | None:
+    """S = d ln eta_r/d ln sigma of the simulations between adjacent stresses, with errors.
+
+    A row per phi and pair of adjacent simulated stresses (a dropped point, e.g. one
+    that shear-jams, is skipped, so its neighbours pair up); "DST" where S - err >= 1
+    (one standard error above the DST line), "S >= 1" where the slope reaches the
+    line but its error reaches below.
+    """
+    from forcespace.rheology.dst import adjacent_slopes
+
+    if flow.eta_sim is None or flow.eta_sim_err is None:
+        return None
+    rows = []
+    for a, phi in enumerate(flow.phi):
+        eta, err = flow.eta_sim[a], flow.eta_sim_err[a]
+        ok = np.isfinite(eta) & (eta > 0)
+        if ok.sum() < 2:
+            continue
+        sig = flow.sigma[ok]
+        slope, slope_err = adjacent_slopes(sig, eta[ok], err[ok])
+        for b, (s, e) in enumerate(zip(slope[0], slope_err[0])):
+            verdict = "DST" if s - e >= 1.0 else ("S >= 1" if s >= 1.0 else "")
+            rows.append((phi, sig[b], sig[b + 1], eta[ok][b], eta[ok][b + 1], s, e, verdict))
+    if not rows:
+        return None
+    return Table(
+        ("phi", "sigma 1", "sigma 2", "eta_r 1", "eta_r 2", "S sim", "S err", "DST"),
+        tuple(rows),
+    )
 
 
 def _g2_comparisons(results: StudyResults) -> list[ReportFigure]:

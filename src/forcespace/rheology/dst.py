@@ -192,3 +192,36 @@ def log_grid(sigma: FloatArray, n_fine: int) -> FloatArray:
     if sigma.size < 2 or np.any(sigma <= 0):
         raise ParameterError("sigma must hold at least two positive stresses")
     return np.exp(np.linspace(np.log(sigma.min()), np.log(sigma.max()), n_fine))
+
+
+def adjacent_slopes(
+    sigma: ArrayLike, eta: ArrayLike, eta_err: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """S between adjacent stresses of each row, with its standard error.
+
+    For stresses sigma_k < sigma_{k+1} of one packing fraction (independent
+    simulations, so their errors add in quadrature),
+
+        S_k = ln(eta_{k+1}/eta_k) / ln(sigma_{k+1}/sigma_k),
+        err S_k = sqrt((d eta_k/eta_k)^2 + (d eta_{k+1}/eta_{k+1})^2) / ln(sigma_{k+1}/sigma_k);
+
+    S_k >= 1 is DST between the two stresses (the shear rate sigma/eta falls).
+    ``sigma`` (n_sigma,) strictly increasing [sigma0]; ``eta`` and ``eta_err``
+    (n_phi, n_sigma) [eta0], NaN where a point is missing. Returns two
+    (n_phi, n_sigma - 1) arrays, NaN where either end is missing.
+
+    >>> s, e = adjacent_slopes([1.0, 10.0], [[10.0, 200.0]], [[1.0, 20.0]])
+    >>> round(float(s[0, 0]), 3), round(float(e[0, 0]), 3)
+    (1.301, 0.061)
+    """
+    sigma = np.asarray(sigma, dtype=float)
+    eta = np.atleast_2d(np.asarray(eta, dtype=float))
+    rel = np.atleast_2d(np.asarray(eta_err, dtype=float)) / eta
+    if sigma.ndim != 1 or eta.shape[-1] != sigma.size or np.any(np.diff(sigma) <= 0):
+        raise ParameterError("sigma must be strictly increasing, one per column of eta")
+    d_ln_sigma = np.diff(np.log(sigma))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        log_eta = np.where(eta > 0, np.log(eta), np.nan)
+    slope = np.diff(log_eta, axis=-1) / d_ln_sigma
+    err = np.hypot(rel[:, :-1], rel[:, 1:]) / d_ln_sigma
+    return slope, np.where(np.isfinite(slope), err, np.nan)
