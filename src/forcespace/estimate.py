@@ -73,6 +73,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from forcespace._version import __version__
 from forcespace.errors import DataFormatError, ParameterError
@@ -81,19 +82,34 @@ from forcespace.progress import ProgressCallback, report
 
 __all__ = [
     "LFDEM_PAPER_CORE_HOURS",
+    "LFDEM_STEP_S",
+    "MAX_LOAD_CHANGE",
     "N_V_PER_PARTICLE",
+    "CachedRates",
     "CostEstimate",
+    "References",
     "StageCost",
     "StageRates",
     "StepModel",
+    "Timing",
+    "cached_rates",
     "estimate_study",
+    "factor_kernel",
     "fit_step_model",
     "lfdem_step_model",
     "lfdem_steps_per_strain",
     "load_rates",
+    "load_references",
+    "machine_load",
     "measure_rates",
+    "measure_references",
     "measured_step_model",
+    "quiet_rates",
+    "rates_from_timings",
     "rates_path",
+    "references_path",
+    "stale_reason",
+    "time_against",
 ]
 
 LFDEM_PAPER_CORE_HOURS = 310.0
@@ -309,6 +325,31 @@ class StageRates:
     machine: str = ""
     forcespace_version: str = __version__
     measured: str = ""
+    # per rate field: its repeats and those of its reference kernel (:class:`Timing`)
+    timings: dict[str, Timing] = dataclasses.field(default_factory=dict)
+    load_avg: tuple[float, float, float] | None = None  # os.getloadavg() before measuring
+    cores: int | None = None  # os.cpu_count() then
+    clock: str = ""  # what the timings measure (CLOCK_NAME)
+
+    @property
+    def load_per_core(self) -> float | None:
+        """The 1-minute load average per core when the rates were measured."""
+        if self.load_avg is None or not self.cores:
+            return None
+        return self.load_avg[0] / self.cores
+
+    def timing_lines(self) -> list[str]:
+        """One line per timed rate: median [min-max] of the repeats, and its reference's."""
+        out = []
+        for name, t in self.timings.items():
+            lo, hi = t.spread
+            rlo, rhi = t.reference_spread
+            out.append(
+                f"{name:<24s} {t.median:.3g} s [{lo:.3g}-{hi:.3g}] against {t.kernel} "
+                f"{t.reference_median:.3g} s [{rlo:.3g}-{rhi:.3g}]: ratio {t.ratio:.3g} "
+                f"({len(t.seconds)} repeats)"
+            )
+        return out
 
     def simulate_step(self, n_particles: int) -> float:
         """Seconds per time step at ``n_particles`` (module docstring)."""
@@ -340,9 +381,73 @@ class StageRates:
         """Rates from :meth:`to_json` text; DataFormatError naming ``source`` if malformed."""
         try:
             data = json.loads(text)
+            data["timings"] = {k: Timing.from_dict(v) for k, v in data.get("timings", {}).items()}
+            if data.get("load_avg") is not None:
+                data["load_avg"] = tuple(float(v) for v in data["load_avg"])
             return cls(**data)
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError, KeyError, AttributeError) as exc:
             raise DataFormatError(f"{source}: malformed rates file ({exc})") from exc
+
+
+@dataclasses.dataclass(frozen=True)
+class Timing:
+    """Repeated timings of one rate and of its reference kernel, back to back in one run.
+
+    ``seconds[k]`` is the rate in repeat k [s per unit], ``reference_s[k]`` the reference
+    kernel ``kernel`` timed right before or after it [s]. A uniform slowdown (another
+    process on the core, a lower clock) scales both, so their ratio carries over.
+
+    >>> t = Timing("mc_sweeps", (2.0, 4.0, 2.2), (1.0, 2.0, 1.0))
+    >>> t.median, t.spread, t.ratio
+    (2.2, (2.0, 4.0), 2.0)
+    """
+
+    kernel: str
+    seconds: tuple[float, ...]
+    reference_s: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if not self.seconds or len(self.seconds) != len(self.reference_s):
+            raise ParameterError(
+                f"timing of {self.kernel}: {len(self.seconds)} rates and "
+                f"{len(self.reference_s)} references (need as many, at least one)"
+            )
+        if min(self.reference_s) <= 0:
+            raise ParameterError(f"timing of {self.kernel}: a reference took no time")
+
+    @property
+    def median(self) -> float:
+        """Median of the repeats [s]."""
+        return float(np.median(self.seconds))
+
+    @property
+    def spread(self) -> tuple[float, float]:
+        """(min, max) of the repeats [s]."""
+        return float(min(self.seconds)), float(max(self.seconds))
+
+    @property
+    def reference_median(self) -> float:
+        """Median of the reference kernel's repeats [s]."""
+        return float(np.median(self.reference_s))
+
+    @property
+    def reference_spread(self) -> tuple[float, float]:
+        """(min, max) of the reference kernel's repeats [s]."""
+        return float(min(self.reference_s)), float(max(self.reference_s))
+
+    @property
+    def ratio(self) -> float:
+        """Median over the repeats of rate / reference (each pair timed back to back)."""
+        return float(np.median(np.divide(self.seconds, self.reference_s)))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Timing:
+        """From :func:`dataclasses.asdict` (JSON lists become tuples)."""
+        return cls(
+            str(data["kernel"]),
+            tuple(float(v) for v in data["seconds"]),
+            tuple(float(v) for v in data["reference_s"]),
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -465,6 +570,10 @@ class CostEstimate:
     notes: tuple[str, ...] = ()
     points: tuple[PointTasks, ...] = ()
     final_s: float = 0.0
+    # the total from the rates as timed in their run (None: the same as the total, the
+    # rates were not normalised), and how the rates were normalised (one line each)
+    as_timed_core_hours: float | None = None
+    normalization: tuple[str, ...] = ()
 
     @property
     def total_core_hours(self) -> float:
@@ -507,6 +616,14 @@ class CostEstimate:
             f"{self.wall_hours(2):.3g} h on 2 cores; longest chain of one point "
             f"{self.longest_chain_s / 3600:.3g} h)"
         )
+        out.extend(self.normalization)
+        if self.as_timed_core_hours is not None:
+            load = self.rates.load_per_core
+            at = "" if load is None else f" at a 1-min load of {load:.2f} per core"
+            out.append(
+                f"as timed{at}, before normalising: {self.as_timed_core_hours:.3g} core-hours "
+                f"({self.as_timed_core_hours / total:.2f} x the total above)"
+            )
         if self.step_model:
             out.append(f"steps per strain: {self.step_model}")
         out.extend(f"note: {n}" for n in self.notes)
@@ -552,19 +669,44 @@ def point_priorities(study: Any, step_model: StepModel | None = None) -> dict[An
 
 
 def estimate_study(
-    study: Any, rates: StageRates | None = None, step_model: StepModel | None = None
+    study: Any,
+    rates: StageRates | None = None,
+    step_model: StepModel | None = None,
+    references: References | None = None,
+    normalize: bool = True,
 ) -> CostEstimate:
     """Expected core-hours of every stage of ``study`` (a loaded :class:`~forcespace.study.Study`).
 
     ``rates`` default: :func:`load_rates` (measured on first use, then cached);
     ``step_model`` default: :func:`measured_step_model` for the study's contact springs.
+    With ``normalize`` (and rates timed against reference kernels), every rate is
+    taken as its same-run ratio to its reference times that reference's quiet time
+    (:func:`quiet_rates`; ``references`` default :func:`load_references`): core-hours
+    of a quiet machine of the references' kind, whatever the load when timed.
     """
     rates = load_rates() if rates is None else rates
+    step_model = (
+        measured_step_model(springs=study.params_for("simulate", study.grid[0]).springs)
+        if step_model is None
+        else step_model
+    )
+    if not normalize:
+        return _estimate(study, rates, step_model)
+    references = load_references() if references is None else references
+    quiet, lines = quiet_rates(rates, references)
+    est = _estimate(study, quiet, step_model)
+    if quiet is rates:
+        return dataclasses.replace(est, normalization=tuple(lines))
+    lines += _lfdem_step_lines(rates, references)
+    as_timed = _estimate(study, rates, step_model).total_core_hours
+    return dataclasses.replace(est, as_timed_core_hours=as_timed, normalization=tuple(lines))
+
+
+def _estimate(study: Any, rates: StageRates, model: StepModel) -> CostEstimate:
     grid = study.grid
     n_points = len(grid)
     replicas = int(getattr(study, "replicas", 1))
     sims = _point_params(study, "simulate")
-    model = measured_step_model(springs=sims[0].springs) if step_model is None else step_model
     notes: list[str] = []
 
     priority: list[float] = []  # point_priorities, from the same steps
@@ -711,17 +853,318 @@ def rates_path() -> Path:
     return base / "forcespace" / f"rates-{__version__}-{machine}-{solver}.json"
 
 
-def _best_time(func: Callable[[], Any], repeat: int = 2) -> float:
-    best = math.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
+# --- reference kernels and their quiet times -------------------------------------------
+
+_clock: Callable[[], float] = time.process_time
+"""The clock of every timing: this process's CPU time, which leaves out the time the
+process waits for a core; what load still costs (a busy sibling hyperthread, a shared
+cache, a lower clock) the same-run reference kernels take out."""
+
+CLOCK_NAME = "process CPU time"
+
+#: Re-measure cached rates when the 1-minute load per core differs by more than this.
+MAX_LOAD_CHANGE = 0.5
+
+#: The Monte Carlo reference kernel: :func:`_reference_sweeps` of this many disks and sweeps.
+MC_REFERENCE = "mc_sweeps"
+_MC_REFERENCE_N, _MC_REFERENCE_SWEEPS = 300, 10
+
+
+def factor_kernel(backend: str, n_particles: int) -> str:
+    """Name of the simulator's reference kernel: one numeric factorization of the
+    resistance matrix of ``n_particles`` (phi 0.78, sigma 10, after 40 steps from a random
+    start) with ``backend`` plus one solve of two right-hand sides, as in every step."""
+    return f"factor:{backend}:N{n_particles}"
+
+
+@dataclasses.dataclass(frozen=True)
+class References:
+    """Quiet times of the reference kernels on one machine kind, and LF_DEM's step there.
+
+    ``kernels[name]`` is the quiet time [s] (the minimum over ``repeats``; ``spread[name]``
+    the median and maximum), ``lfdem_step_s[N]`` LF_DEM's seconds per step at N particles
+    (METHODS.md 10: one core, OpenBLAS CHOLMOD), ``load_avg`` the load averages and
+    ``how`` the circumstances of the measurement (``benchmarks/bench_estimate_load.py
+    --write-references``).
+    """
+
+    kernels: dict[str, float]
+    lfdem_step_s: dict[int, float]
+    machine: str = ""
+    measured: str = ""
+    load_avg: tuple[float, float, float] | None = None
+    cores: int | None = None
+    clock: str = CLOCK_NAME
+    repeats: int = 0
+    spread: dict[str, tuple[float, float]] = dataclasses.field(default_factory=dict)
+    how: str = ""
+
+    def lfdem_ratio(self, backend: str, n_particles: int) -> float | None:
+        """LF_DEM's step at ``n_particles`` over the quiet factor kernel (None if unmeasured)."""
+        ref = self.kernels.get(factor_kernel(backend, n_particles))
+        lf = self.lfdem_step_s.get(n_particles)
+        return None if ref is None or lf is None else lf / ref
+
+    def to_json(self) -> str:
+        """JSON text."""
+        return json.dumps(dataclasses.asdict(self), indent=1, sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str, source: str = "references") -> References:
+        """From :meth:`to_json` text; DataFormatError naming ``source`` if malformed."""
+        try:
+            data = json.loads(text)
+            data["kernels"] = {str(k): float(v) for k, v in data["kernels"].items()}
+            data["lfdem_step_s"] = {int(k): float(v) for k, v in data["lfdem_step_s"].items()}
+            data["spread"] = {k: tuple(map(float, v)) for k, v in data.get("spread", {}).items()}
+            if data.get("load_avg") is not None:
+                data["load_avg"] = tuple(float(v) for v in data["load_avg"])
+            return cls(**data)
+        except (ValueError, TypeError, KeyError, AttributeError) as exc:
+            raise DataFormatError(f"{source}: malformed references file ({exc})") from exc
+
+
+def references_path() -> Path:
+    """The package's references (``forcespace/data/estimate_references.json``)."""
+    return Path(__file__).parent / "data" / "estimate_references.json"
+
+
+def load_references(path: str | Path | None = None) -> References | None:
+    """The quiet reference times (default :func:`references_path`); None if there are none."""
+    path = references_path() if path is None else Path(path)
+    if not path.is_file():
+        return None
+    return References.from_json(path.read_text(encoding="utf-8"), str(path))
+
+
+def quiet_rates(rates: StageRates, references: References | None) -> tuple[StageRates, list[str]]:
+    """Each timed rate as (its same-run ratio to its reference) x (the reference's quiet time).
+
+    rate_quiet = median_k(rate_k / reference_k) * reference_quiet: a slowdown that hits a
+    rate and its reference alike (they are timed back to back) cancels. Rates without a
+    timing or a quiet reference stay as timed; the lines say what was done. The same
+    ``rates`` object comes back when nothing was normalised.
+    """
+    if not rates.timings:
+        return rates, [
+            "rates as timed: no same-run reference timings (measured by an older forcespace; "
+            "--remeasure)"
+        ]
+    if references is None:
+        return rates, ["rates as timed: no quiet reference times (forcespace/data)"]
+    changes: dict[str, float] = {}
+    missing = []
+    for name, t in rates.timings.items():
+        quiet = references.kernels.get(t.kernel)
+        if quiet is None:
+            missing.append(t.kernel)
+        else:
+            changes[name] = t.ratio * quiet
+    lines = []
+    if changes:
+        kernels = sorted({rates.timings[n].kernel for n in changes})
+        lines.append(
+            f"normalised: each rate = its median ratio to a reference kernel timed in the same "
+            f"run x that kernel's quiet time ({', '.join(kernels)}; measured {references.measured}"
+            f" on {references.machine}, {references.clock})"
+        )
+    if missing:
+        lines.append(
+            f"as timed (no quiet time for {', '.join(sorted(set(missing)))}): "
+            + ", ".join(n for n, t in rates.timings.items() if t.kernel in missing)
+        )
+    if not changes:
+        return rates, lines
+    return dataclasses.replace(rates, **changes), lines
+
+
+def _lfdem_step_lines(rates: StageRates, references: References | None) -> list[str]:
+    """The simulation step against LF_DEM's, from the same-run reference only."""
+    t = rates.timings.get("simulate_step_large_s")
+    if t is None or references is None:
+        return []
+    backend = t.kernel.split(":")[1]
+    ratio = references.lfdem_ratio(backend, rates.n_large)
+    if ratio is None:
+        return []
+    quiet = references.kernels[t.kernel]
+    lfdem_ms = 1e3 * references.lfdem_step_s[rates.n_large]
+    return [
+        f"step at N = {rates.n_large}: {t.ratio:.3g} x its same-run reference ({t.kernel}, "
+        f"{1e3 * t.reference_median:.3g} ms here); LF_DEM's {lfdem_ms:.3g} ms "
+        f"step is {ratio:.3g} x that reference on a quiet machine ({1e3 * quiet:.3g} ms): "
+        f"forcespace's step is {t.ratio / ratio:.2g} x LF_DEM's"
+    ]
+
+
+@njit(cache=True)
+def _reference_sweeps(x0, moves, width):  # pragma: no cover - compiled
+    """The fixed Monte Carlo reference kernel: Metropolis moves of N soft disks.
+
+    u(r) = exp(-r^2 / width^2) at kT = 1 in a unit periodic square, every pair per move
+    (N^2 pair terms per sweep); ``moves`` (M, 3) holds each move's particle fraction,
+    displacement and acceptance draws. Fixed code, so that it times the machine and
+    not forcespace's Monte Carlo (which may get faster). Returns the accepted moves.
+    """
+    x = x0.copy()
+    n = x.shape[0]
+    w2 = width * width
+    accepted = 0
+    for m in range(moves.shape[0]):
+        i = min(int(moves[m, 0] * n), n - 1)
+        nx = (x[i, 0] + 0.1 * (moves[m, 1] - 0.5)) % 1.0
+        ny = (x[i, 1] + 0.1 * (moves[m, 2] - 0.5)) % 1.0
+        du = 0.0
+        for j in range(n):
+            if j == i:
+                continue
+            dx, dy = x[j, 0] - x[i, 0], x[j, 1] - x[i, 1]
+            dx -= round(dx)
+            dy -= round(dy)
+            ex, ey = x[j, 0] - nx, x[j, 1] - ny
+            ex -= round(ex)
+            ey -= round(ey)
+            du += math.exp(-(ex * ex + ey * ey) / w2) - math.exp(-(dx * dx + dy * dy) / w2)
+        if du <= 0.0 or moves[m, 2] < math.exp(-du):
+            x[i, 0], x[i, 1] = nx, ny
+            accepted += 1
+    return accepted
+
+
+class _MonteCarloReference:
+    """:data:`MC_REFERENCE`: :func:`_reference_sweeps`, 300 disks, 10 sweeps, fixed seed."""
+
+    def __init__(self) -> None:
+        rng = np.random.default_rng(0)
+        self.x0 = rng.random((_MC_REFERENCE_N, 2))
+        self.moves = rng.random((_MC_REFERENCE_N * _MC_REFERENCE_SWEEPS, 3))
+        _reference_sweeps(self.x0, self.moves[:10], 0.05)  # compile
+
+    def __call__(self) -> float:
+        start = _clock()
+        _reference_sweeps(self.x0, self.moves, 0.05)
+        return _clock() - start
+
+
+class _Stepper:
+    """A simulation at N particles (phi 0.78, sigma 10), 40 steps from a random start, with
+    its reference kernel (:func:`factor_kernel`) on the matrix of its last step.
+
+    The step's cost is the factorization of the Verlet-list pattern, which is already
+    dense at a random start, so a short run gives the steady-state cost. Per-step times
+    are medians: a Verlet-list rebuild (a new symbolic analysis, about a second at
+    N = 2000) comes every few hundred to thousands of steps in steady state but every
+    few dozen right after a random start, and would double a short run's mean.
+    """
+
+    def __init__(self, n: int, backend: str = "auto", warmup: int = 40) -> None:
+        from forcespace.suspension.initial import random_configuration
+        from forcespace.suspension.params import SuspensionParams
+        from forcespace.suspension.resistance import resolve_solver
+        from forcespace.suspension.step import Engine, Model, advance, initial_state
+
+        self._advance = advance
+        self.model = Model.from_params(SuspensionParams(n_particles=n, phi=0.78, sigma=10.0))
+        x, radii, side = random_configuration(n, 0.78, np.random.default_rng(0))
+        self.state = initial_state(x, radii, (side, side), self.model)
+        self.backend = resolve_solver(backend, n)
+        self.engine = Engine(self.model, self.backend)
+        self.kernel = factor_kernel(self.backend, n)
+        self._solver: Any = None
+        self._pattern: Any = None
+        self.steps(warmup)
+
+    def steps(self, count: int) -> float:
+        """Median seconds of ``count`` steps."""
+        times = []
+        for _ in range(count):
+            start = _clock()
+            self.state = self._advance(self.state, self.engine.evaluate(self.state), self.model)
+            times.append(_clock() - start)
+        return float(np.median(times))
+
+    def timing(self, count: int, repeats: int) -> Timing:
+        """``repeats`` x (``count`` steps, each followed by its reference kernel): each
+        repeat's median step and median reference, timed within milliseconds of each
+        other (a burst of load lasts longer than a step, so it hits both)."""
+        seconds, ref = [], []
+        for _ in range(repeats):
+            steps, refs = [], []
+            for _ in range(count):
+                steps.append(self.steps(1))
+                refs.append(self.reference(1))
+            seconds.append(float(np.median(steps)))
+            ref.append(float(np.median(refs)))
+        return Timing(self.kernel, tuple(seconds), tuple(ref))
+
+    def reference(self, calls: int = 3, backend: str | None = None) -> float:
+        """Median seconds of one factorization + one solve of the last step's matrix."""
+        from forcespace.suspension.resistance import CholeskySolver
+
+        backend = self.backend if backend is None else backend
+        pattern, data = self.engine.pattern, self.engine.last_data
+        rhs = np.ones((3 * pattern.n, 2))
+        if pattern is not self._pattern or self._solver.backend != backend:
+            self._solver = CholeskySolver(pattern, backend)
+            self._solver.factor(data)  # the symbolic analysis, outside the timing
+            self._pattern = pattern
+        times = []
+        for _ in range(calls):
+            start = _clock()
+            self._solver.factor(data)
+            self._solver.solve(rhs)
+            times.append(_clock() - start)
+        return float(np.median(times))
+
+
+def time_against(
+    rate: Callable[[], float], reference: Callable[[], float], kernel: str, repeats: int = 5
+) -> Timing:
+    """``repeats`` timings of ``rate`` and of ``reference`` (each returns seconds), back to
+    back, in alternating order (so a drift of the load hits both alike)."""
+    require_range("repeats", repeats, 1, None)
+    seconds, ref = [], []
+    for k in range(repeats):
+        if k % 2:
+            ref.append(reference())
+            seconds.append(rate())
+        else:
+            seconds.append(rate())
+            ref.append(reference())
+    return Timing(kernel, tuple(seconds), tuple(ref))
+
+
+def machine_load() -> tuple[tuple[float, float, float], int]:
+    """(os.getloadavg(), os.cpu_count()): the load averages over 1, 5, 15 minutes and the
+    cores they are shared by."""
+    try:
+        load = os.getloadavg()
+    except OSError:  # pragma: no cover - not available
+        load = (math.nan, math.nan, math.nan)
+    return (float(load[0]), float(load[1]), float(load[2])), os.cpu_count() or 1
+
+
+def _per_call(func: Callable[[], Any], units: int = 1) -> Callable[[], float]:
+    def timed() -> float:
+        start = _clock()
         func()
-        best = min(best, time.perf_counter() - start)
-    return best
+        return (_clock() - start) / units
+
+    return timed
 
 
-def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) -> StageRates:
-    """Time short representative runs of every stage on this machine (about 15 seconds)."""
+def measure_rates(
+    progress: ProgressCallback | None = None, n_ref: int = 200, repeats: int = 5
+) -> StageRates:
+    """Time short representative runs of every stage on this machine (30 s of CPU time).
+
+    Each rate is timed ``repeats`` times, each time next to its reference kernel: the
+    simulation step at N against one factorization and solve of its own matrix
+    (:func:`factor_kernel`), one after every step (:meth:`_Stepper.timing`), every
+    other stage against the fixed Monte Carlo kernel (:data:`MC_REFERENCE`, before or
+    after each repeat: :func:`time_against`). The rates are the medians; the
+    timings, the load averages and the clock are kept with them.
+    """
     from forcespace.correlation.g2 import CorrelationParams, pair_correlation
     from forcespace.montecarlo.box import tiling_box
     from forcespace.montecarlo.energy import total_energies
@@ -732,23 +1175,27 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     from forcespace.suspension.run import simulate
     from forcespace.tiling.build import TilingParams, build_tilings
 
-    report(progress, 0, 5, "simulate")
-    # 0.2 strain from a random start (a few thousand steps, a few seconds), one row per
-    # step, so that the per-step cost is that of a sheared, contact-rich configuration
-    sp = SuspensionParams(
-        n_particles=n_ref, phi=0.78, sigma=10.0, equilibration_strain=0.2, n_snapshots=2,
-        snapshot_strain_interval=0.01, record_interval=1, disp_max=3e-3,
-    )  # fmt: skip
-    simulate(sp.replace(equilibration_strain=0.001, n_snapshots=1))  # compile
-    start = time.perf_counter()
-    traj = simulate(sp)
-    step_s = (time.perf_counter() - start) / max(1, len(traj.rheology.strain))
+    load_avg, cores = machine_load()
+    timings: dict[str, Timing] = {}
+    mc_ref = _MonteCarloReference()
 
-    large = _large_step_s(N_LARGE)
+    def timed(name: str, rate: Callable[[], float], reference: Callable[[], float], kernel: str):
+        timings[name] = time_against(rate, reference, kernel, repeats)
+
+    report(progress, 0, 5, "simulate")
+    timings["simulate_step_s"] = _Stepper(n_ref).timing(20, repeats)
+    timings["simulate_step_large_s"] = _Stepper(N_LARGE).timing(12, repeats)
 
     report(progress, 1, 5, "tile")
-    build_tilings(traj.snapshots[:1], TilingParams())
-    tile_s = _best_time(lambda: build_tilings(traj.snapshots, TilingParams())) / len(traj.snapshots)
+    # snapshots of a sheared, contact-rich configuration (0.05 strain from a random start)
+    sp = SuspensionParams(
+        n_particles=n_ref, phi=0.78, sigma=10.0, equilibration_strain=0.05, n_snapshots=2,
+        snapshot_strain_interval=0.01, record_interval=10, disp_max=3e-3,
+    )  # fmt: skip
+    snaps = simulate(sp).snapshots
+    build_tilings(snaps[:1], TilingParams())
+    tile = _per_call(lambda: build_tilings(snaps, TilingParams()), len(snaps))
+    timed("tile_frame_s", tile, mc_ref, MC_REFERENCE)
 
     report(progress, 2, 5, "correlate")
     n_v_ref = 300
@@ -757,77 +1204,137 @@ def measure_rates(progress: ProgressCallback | None = None, n_ref: int = 200) ->
     frames = [_Frame(rng.random((n_v_ref, 2)) @ lattice.T, lattice) for _ in range(4)]
     cp = CorrelationParams(n_bootstrap=10)
     corr = pair_correlation(frames[:1], cp)
-    corr_s = _best_time(lambda: pair_correlation(frames, cp)) / len(frames)
-
+    timed(
+        "correlate_frame_s", _per_call(lambda: pair_correlation(frames, cp), len(frames)),
+        mc_ref, MC_REFERENCE,
+    )  # fmt: skip
     n_v_large = round(N_V_PER_PARTICLE * N_LARGE)  # the paper's physical N_v
-    big = [_Frame(rng.random((n_v_large, 2)) @ lattice.T, lattice) for _ in range(2)]
-    pair_correlation(big[:1], cp)
-    corr_large_s = _best_time(lambda: pair_correlation(big, cp)) / len(big)
+    big = [_Frame(rng.random((n_v_large, 2)) @ lattice.T, lattice)]
+    pair_correlation(big, cp)
+    timed(
+        "correlate_frame_large_s", _per_call(lambda: pair_correlation(big, cp)), mc_ref,
+        MC_REFERENCE,
+    )  # fmt: skip
 
     report(progress, 3, 5, "potential")
-    pot_s = _best_time(lambda: effective_potential(corr, PotentialParams()))
+    timed(
+        "potential_s", _per_call(lambda: effective_potential(corr, PotentialParams())), mc_ref,
+        MC_REFERENCE,
+    )  # fmt: skip
 
     report(progress, 4, 5, "mc")
     potential = hard_core_potential()
     mp = MonteCarloParams(
-        n_vertices=n_v_ref, n_sweeps=20, n_tune_sweeps=0, record_every=5, n_saved_frames=1
+        n_vertices=n_v_ref, n_sweeps=10, n_tune_sweeps=0, record_every=5, n_saved_frames=1
     )
     monte_carlo(potential, mp.replace(n_sweeps=2))
-    sweep_s = _best_time(lambda: monte_carlo(potential, mp)) / mp.n_sweeps
-    mp_large = mp.replace(n_vertices=n_v_large, n_sweeps=4, record_every=2)
-    sweep_large_s = _best_time(lambda: monte_carlo(potential, mp_large)) / mp_large.n_sweeps
+    timed(
+        "mc_sweep_s", _per_call(lambda: monte_carlo(potential, mp), mp.n_sweeps), mc_ref,
+        MC_REFERENCE,
+    )  # fmt: skip
+    mp_large = mp.replace(n_vertices=n_v_large, n_sweeps=2, record_every=2)
+    timed(
+        "mc_sweep_large_s",
+        _per_call(lambda: monte_carlo(potential, mp_large), mp_large.n_sweeps),
+        mc_ref, MC_REFERENCE,
+    )  # fmt: skip
     # the seed's estimator evaluates batches of uniform configurations (total_energies);
     # timed at its largest size, where the pair sums dominate the per-batch overhead
-    batch = rng.random((20, PAPER_EVAL_N_V, 2))
+    batch = rng.random((10, PAPER_EVAL_N_V, 2))
     total_energies(batch[:2], 0.36, 15.0, potential)
-    eval_s = _best_time(lambda: total_energies(batch, 0.36, 15.0, potential)) / len(batch)
+    timed(
+        "energy_eval_s",
+        _per_call(lambda: total_energies(batch, 0.36, 15.0, potential), len(batch)),
+        mc_ref, MC_REFERENCE,
+    )  # fmt: skip
     report(progress, 5, 5, "done")
-    return StageRates(
-        simulate_step_s=step_s,
-        n_ref=n_ref,
-        simulate_step_large_s=large,
-        n_large=N_LARGE,
-        tile_frame_s=tile_s,
-        correlate_frame_s=corr_s,
-        n_v_ref=n_v_ref,
-        potential_s=pot_s,
-        mc_sweep_s=sweep_s,
-        correlate_frame_large_s=corr_large_s,
-        mc_sweep_large_s=sweep_large_s,
-        n_v_large=n_v_large,
-        energy_eval_s=eval_s,
-        energy_eval_n_v=PAPER_EVAL_N_V,
-        machine=f"{platform.node()} {platform.machine()} {os.cpu_count()} cpu",
-        measured=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-    )
+    return rates_from_timings(
+        timings, n_ref=n_ref, n_v_ref=n_v_ref, n_v_large=n_v_large, load_avg=load_avg,
+        cores=cores,
+    )  # fmt: skip
 
 
-def _large_step_s(n: int, steps: int = 60) -> float:
-    """Seconds per step at ``n`` particles (phi 0.78, sigma 10), after 40 steps from a random start.
+def rates_from_timings(
+    timings: dict[str, Timing],
+    *,
+    n_ref: int,
+    n_v_ref: int,
+    n_v_large: int,
+    load_avg: tuple[float, float, float] | None = None,
+    cores: int | None = None,
+) -> StageRates:
+    """:class:`StageRates` whose every rate is the median of its :class:`Timing`.
 
-    The step's cost is the factorization of the Verlet-list pattern, which is already
-    dense at a random start, so a short run gives the steady-state cost. The median
-    over the steps: a Verlet-list rebuild (a new symbolic analysis, about a second at
-    N = 2000) comes every few hundred to thousands of steps in steady state but every
-    few dozen right after a random start, and would double a short run's mean.
+    ``timings`` must hold every rate field of :func:`measure_rates` (the step, tile,
+    correlate, potential, Monte Carlo and energy-evaluation rates).
     """
-    from forcespace.suspension.initial import random_configuration
-    from forcespace.suspension.params import SuspensionParams
-    from forcespace.suspension.resistance import resolve_solver
-    from forcespace.suspension.step import Engine, Model, advance, initial_state
+    med = {name: t.median for name, t in timings.items()}
+    try:
+        return StageRates(
+            **med, n_ref=n_ref, n_large=N_LARGE, n_v_ref=n_v_ref, n_v_large=n_v_large,
+            energy_eval_n_v=PAPER_EVAL_N_V, timings=dict(timings), load_avg=load_avg,
+            cores=cores, clock=CLOCK_NAME,
+            machine=f"{platform.node()} {platform.machine()} {os.cpu_count()} cpu",
+            measured=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        )  # fmt: skip
+    except TypeError as exc:
+        raise ParameterError(f"timings do not name the rates of measure_rates ({exc})") from exc
 
-    model = Model.from_params(SuspensionParams(n_particles=n, phi=0.78, sigma=10.0))
-    x, radii, side = random_configuration(n, 0.78, np.random.default_rng(0))
-    state = initial_state(x, radii, (side, side), model)
-    engine = Engine(model, resolve_solver("auto", n))
-    for _ in range(40):
-        state = advance(state, engine.evaluate(state), model)
-    times = []
-    for _ in range(steps):
-        start = time.perf_counter()
-        state = advance(state, engine.evaluate(state), model)
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+
+def measure_references(
+    repeats: int = 15,
+    sizes: Sequence[int] = (200, 500, 2000),
+    progress: ProgressCallback | None = None,
+) -> References:
+    """Time every reference kernel ``repeats`` times (each installed sparse back-end at
+    each N of ``sizes``; :data:`MC_REFERENCE` as often per N, interleaved with them); the
+    quiet time of each is the minimum.
+
+    Run on a quiet machine (``benchmarks/bench_estimate_load.py --write-references``).
+    """
+    from forcespace.suspension.resistance import resolve_solver
+
+    load_avg, cores = machine_load()
+    times: dict[str, list[float]] = {}
+    mc_ref = _MonteCarloReference()
+    backends = []
+    for backend in ("pardiso", "cholmod", "qdldl"):
+        try:
+            backends.append(resolve_solver(backend, 2000))
+        except ParameterError:  # not installed here
+            continue
+    for k, n in enumerate(sizes):
+        report(progress, k, len(sizes), f"factor N = {n}")
+        stepper = _Stepper(n)
+        for _ in range(repeats):  # interleaved, so that each kernel's minimum is its quietest
+            for backend in backends:
+                kernel = factor_kernel(backend, n)
+                times.setdefault(kernel, []).append(stepper.reference(backend=backend))
+            times.setdefault(MC_REFERENCE, []).append(mc_ref())
+    report(progress, len(sizes), len(sizes), "done")
+    return References(
+        kernels={k: float(min(v)) for k, v in times.items()},
+        lfdem_step_s=dict(LFDEM_STEP_S),
+        machine=f"{platform.machine()} {cores} cpu {_cpu_model()}".strip(),
+        measured=_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        load_avg=load_avg, cores=cores, repeats=repeats,
+        spread={k: (float(np.median(v)), float(max(v))) for k, v in times.items()},
+    )  # fmt: skip
+
+
+#: LF_DEM's seconds per step (METHODS.md 10: one core of this project's machine kind,
+#: OpenBLAS CHOLMOD).
+LFDEM_STEP_S = {500: 6.5e-3, 2000: 45.7e-3}
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text(encoding="utf-8").splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return ""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -838,18 +1345,77 @@ class _Frame:
     lattice: np.ndarray
 
 
-def load_rates(
+# --- the cache ---------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class CachedRates:
+    """Rates with how they were obtained: ``status`` is one line for the user (cached or
+    measured now, and why), ``measured_now`` whether they were timed in this call."""
+
+    rates: StageRates
+    path: Path
+    status: str
+    measured_now: bool
+
+
+def stale_reason(
+    rates: StageRates,
+    load_avg: tuple[float, float, float],
+    cores: int,
+    max_load_change: float = MAX_LOAD_CHANGE,
+) -> str:
+    """Why cached ``rates`` do not describe this machine now ('' if they do): no same-run
+    reference timings or no recorded load, or a 1-min load per core that differs from the
+    recorded one by more than ``max_load_change``."""
+    if not rates.timings:
+        return "they carry no same-run reference timings (an older forcespace measured them)"
+    then = rates.load_per_core
+    if then is None:
+        return "they record no machine load"
+    now = load_avg[0] / cores
+    if not abs(now - then) <= max_load_change:
+        return (
+            f"they were measured at a 1-min load of {then:.2f} per core and it is {now:.2f} "
+            f"now (more than {max_load_change:g} apart)"
+        )
+    return ""
+
+
+def cached_rates(
     path: str | Path | None = None,
     *,
     remeasure: bool = False,
+    max_load_change: float | None = MAX_LOAD_CHANGE,
     progress: ProgressCallback | None = None,
-) -> StageRates:
-    """Cached rates from ``path`` (default :func:`rates_path`), measured and cached if absent."""
+) -> CachedRates:
+    """Rates from the cache ``path`` (default :func:`rates_path`), measured and cached if
+    absent, if ``remeasure``, or if stale (:func:`stale_reason`; ``max_load_change`` None:
+    never stale, the status still says so)."""
     path = rates_path() if path is None else Path(path)
+    load_avg, cores = machine_load()
+    now = f"{load_avg[0] / cores:.2f}"
     if path.is_file() and not remeasure:
         from forcespace.io.text import read_text
 
-        return StageRates.from_json(read_text(path, "rates file"), str(path))
+        rates = StageRates.from_json(read_text(path, "rates file"), str(path))
+        limit = MAX_LOAD_CHANGE if max_load_change is None else max_load_change
+        why = stale_reason(rates, load_avg, cores, limit)
+        if not why or max_load_change is None:
+            then = "unknown" if rates.load_per_core is None else f"{rates.load_per_core:.2f}"
+            used = f"; stale ({why}), used anyway" if why else ""
+            status = (
+                f"cached rates ({path}), measured {rates.measured} at a 1-min load of {then} "
+                f"per core, {now} now{used}"
+            )
+            return CachedRates(rates, path, status, False)
+        status = (
+            f"rates measured again (1-min load {now} per core): the cached ones are stale ({why})"
+        )
+    elif remeasure:
+        status = f"rates measured now (1-min load {now} per core), as asked"
+    else:
+        status = f"rates measured now (1-min load {now} per core): none cached at {path}"
     rates = measure_rates(progress)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -858,4 +1424,18 @@ def load_rates(
         os.replace(tmp, path)
     except OSError:  # a read-only cache only costs a re-measurement next time
         pass
-    return rates
+    return CachedRates(rates, path, status, True)
+
+
+def load_rates(
+    path: str | Path | None = None,
+    *,
+    remeasure: bool = False,
+    progress: ProgressCallback | None = None,
+    max_load_change: float | None = None,
+) -> StageRates:
+    """Cached rates from ``path`` (default :func:`rates_path`), measured and cached if absent
+    (and, with ``max_load_change``, if stale: :func:`cached_rates`)."""
+    return cached_rates(
+        path, remeasure=remeasure, max_load_change=max_load_change, progress=progress
+    ).rates

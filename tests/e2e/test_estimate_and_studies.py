@@ -105,11 +105,14 @@ def test_estimate_command_with_a_rates_file(
     rates = tmp_path / "rates.json"
     rates.write_text(RATES.to_json(), encoding="utf-8")
     assert load_rates(rates) == RATES
-    assert main(["estimate", str(study_path("paper")), "--rates", str(rates)]) == 0
+    # RATES carry no same-run reference timings: stale, kept with --reuse (not re-measured)
+    args = ["estimate", str(study_path("paper")), "--rates", str(rates), "--reuse"]
+    assert main(args) == 0
     out = capsys.readouterr().out
     assert "paper: 35 state points" in out and "total" in out and "LF_DEM" in out
+    assert "used anyway" in out and "rates as timed" in out
     rates.write_text("{not json", encoding="utf-8")
-    assert main(["estimate", str(study_path("paper")), "--rates", str(rates)]) == 2
+    assert main(args) == 2
     assert "malformed rates file" in capsys.readouterr().err
     assert math.isfinite(estimate_study(_load("demo"), RATES).total_core_hours)
 

@@ -1,9 +1,14 @@
 """``forcespace estimate STUDY.toml``: the expected cost of a study, per stage, in core-hours.
 
 A thin layer over :func:`forcespace.estimate.estimate_study`; rates are measured
-on first use (about a minute) and cached (``--remeasure`` measures again,
-``--rates FILE`` uses another cache file). Steps per unit strain come from
-forcespace's own measured counts (``--steps measured``, the default; ``--steps-table
+on first use (about a minute) and cached with the machine's load (``--remeasure``
+measures again, ``--rates FILE`` uses another cache file). Cached rates measured at a
+1-minute load per core more than 0.5 away from today's are measured again, and the
+output says so (``--reuse`` keeps them, saying they are stale). Each rate is timed
+five times next to a reference kernel and printed with its spread; the core-hours are
+those of a quiet machine of the references' kind (the same-run ratio to the reference
+times its quiet time), printed beside the total as timed. Steps per unit strain come
+from forcespace's own measured counts (``--steps measured``, the default; ``--steps-table
 FILE`` for a table of your own from ``benchmarks/steps_per_strain.py``) or from
 LF_DEM's (``--steps lfdem``).
 """
@@ -23,6 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rates", type=Path, default=None, help="rates cache file (JSON)")
     parser.add_argument("--remeasure", action="store_true", help="measure the rates again")
     parser.add_argument(
+        "--reuse", action="store_true",
+        help="use the cached rates even if measured under another load (says they are stale)",
+    )  # fmt: skip
+    parser.add_argument(
         "--steps", choices=("measured", "lfdem"), default="measured",
         help="steps per strain: forcespace's measured counts (default) or LF_DEM's",
     )  # fmt: skip
@@ -33,18 +42,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Load the study and the rates, print the per-stage table and the total."""
+    """Load the study and the rates, print how the rates were got, their timings, the
+    per-stage table and the total."""
     from forcespace.estimate import (
+        MAX_LOAD_CHANGE,
+        cached_rates,
         estimate_study,
         lfdem_step_model,
-        load_rates,
         measured_step_model,
     )
     from forcespace.study.config import load_study
     from forcespace.study.pipeline import REGISTRY
 
     study = load_study(args.study, registry=REGISTRY)
-    rates = load_rates(args.rates, remeasure=args.remeasure)
+    got = cached_rates(
+        args.rates,
+        remeasure=args.remeasure,
+        max_load_change=None if args.reuse else MAX_LOAD_CHANGE,
+    )
+    rates = got.rates
     springs = study.params_for("simulate", study.grid[0]).springs
     model = (
         lfdem_step_model()
@@ -56,6 +72,9 @@ def run(args: argparse.Namespace) -> int:
         f"{study.name}: {len(study.grid)} state points; rates measured {rates.measured} "
         f"on {rates.machine}"
     )
+    print(got.status)
+    for line in rates.timing_lines():
+        print(f"  {line}")
     for line in estimate.lines():
         print(line)
     return 0
