@@ -180,7 +180,12 @@ def test_replicas_cost_their_equilibration_and_shorten_the_longest_chain() -> No
     ratio = four.stage("simulate").core_hours / one.stage("simulate").core_hours
     assert ratio == pytest.approx(24.0 / 21.0, rel=1e-12)
     assert four.stage("simulate").tasks == 4 * one.stage("simulate").tasks
-    assert four.longest_chain_s < 0.35 * one.longest_chain_s
+    # only the simulations of a point's chain shorten: 1.0 + 20 / 4 strain against 21
+    for p1, p4 in zip(one.points, four.points, strict=True):
+        assert max(p4.simulate) == pytest.approx(max(p1.simulate) * 6.0 / 21.0, rel=1e-9)
+        rest1, rest4 = p1.chain_s - max(p1.simulate), p4.chain_s - max(p4.simulate)
+        assert rest4 == pytest.approx(rest1, rel=1e-9)
+    assert four.longest_chain_s < one.longest_chain_s
     assert four.wall_hours(64) >= four.total_core_hours / 64
     assert one.wall_hours(64) == pytest.approx(one.longest_chain_s / 3600)
 
