@@ -7,7 +7,7 @@
 For each ``--disp-max`` the same random start (``--seed``) is sheared at (phi, sigma)
 under stress control; after ``--equilibration`` strain the time-weighted steady-state
 eta_r, mu = sigma_xy / P and the shear rate are averaged over ``--strain`` strain
-(batch-means errors over 10 blocks, ``forcespace.study.pipeline.time_weighted_mean``).
+(batch-means errors over 10 blocks, ``forcespace.suspension.summary.time_weighted_mean``).
 Printed per disp_max: the averages with errors, their deviation from the smallest
 disp_max in units of the combined error, steps per strain and wall time. The time
 step is a numerical parameter: a larger disp_max is acceptable where the deviations
@@ -28,9 +28,9 @@ import argparse
 import math
 import time
 
-from forcespace.study.pipeline import time_weighted_mean
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.run import simulate
+from forcespace.suspension.summary import time_weighted_mean
 
 
 def steady_averages(

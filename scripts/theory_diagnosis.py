@@ -74,8 +74,9 @@ def load_points(root: str, points: list[tuple[float, float]]) -> list[Point]:
     from forcespace.io.hdf5 import load_result
     from forcespace.montecarlo import box_area
     from forcespace.study.config import load_study
-    from forcespace.study.pipeline import PIPELINE, REGISTRY, data_mu, physical_box
+    from forcespace.study.pipeline import PIPELINE, REGISTRY
     from forcespace.study.runner import plan_study
+    from forcespace.tiling.series import data_mu, physical_box
 
     rootp = Path(root)
     study = load_study(rootp / "study.toml", registry=REGISTRY)

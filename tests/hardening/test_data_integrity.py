@@ -439,7 +439,8 @@ def test_results_get_the_users_umask(tmp_path) -> None:
 
 
 def test_summary_refuses_a_nan_in_its_time_series(trajectory, tmp_path) -> None:
-    from forcespace.study.pipeline import SummaryParams, compute_summarize
+    from forcespace.study.pipeline import compute_summarize
+    from forcespace.suspension.summary import SummaryParams
 
     traj = load_result(trajectory)
     dt = np.array(traj.rheology.dt)

@@ -6,15 +6,10 @@ import numpy as np
 import pytest
 
 from forcespace.study.config import StatePoint
-from forcespace.study.pipeline import (
-    SummaryParams,
-    compute_simulate,
-    compute_summarize,
-    replica_snapshots,
-    time_weighted_mean,
-)
+from forcespace.study.pipeline import compute_simulate, compute_summarize, replica_snapshots
 from forcespace.study.runner import TaskContext
 from forcespace.suspension.params import SuspensionParams
+from forcespace.suspension.summary import SummaryParams, time_weighted_mean
 
 POINT = StatePoint(0.76, 10.0)
 

@@ -136,7 +136,7 @@ def test_implicit_springs_keep_the_rheology_at_fewer_steps():
     longer pinned by the springs' stability, so it takes well under 0.6 of the steps
     (measured 0.45 here, 0.44-0.49 at N = 500); the steady eta_r and mu agree within the
     run-to-run scatter of runs this short (eta_r within a factor 1.6, mu within 0.06)."""
-    from forcespace.study.pipeline import time_weighted_mean
+    from forcespace.suspension.summary import time_weighted_mean
 
     out = {}
     for springs, disp in (("explicit", 1e-3), ("implicit", 2e-3)):

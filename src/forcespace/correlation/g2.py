@@ -30,12 +30,11 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable, Sized
-from typing import Any
 
 import numpy as np
 
 from forcespace.correlation.clustering import ClusteringFit, fit_clustering
-from forcespace.correlation.histogram import Binning, count_frame, frame_arrays
+from forcespace.correlation.histogram import Binning, HeightFrameLike, count_frame, frame_arrays
 from forcespace.correlation.lobes import LobeAngles, lobe_angles
 from forcespace.correlation.normalize import frame_average, mean_and_error, pair_weight
 from forcespace.errors import ParameterError
@@ -251,7 +250,7 @@ def _default_threads(n_threads: int | None) -> int:
 
 
 def pair_correlation(
-    frames: Iterable[Any],
+    frames: Iterable[HeightFrameLike],
     params: CorrelationParams | None = None,
     progress: ProgressCallback | None = None,
     *,

@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Protocol
 
 import numpy as np
 from numba import njit, prange
@@ -50,6 +50,7 @@ from forcespace.geometry.box import PeriodicCell
 __all__ = [
     "Binning",
     "FrameCounts",
+    "HeightFrameLike",
     "count_frame",
     "count_frame_numpy",
     "frame_arrays",
@@ -103,6 +104,21 @@ class Binning:
         return self.n_fine + self.n_coarse
 
 
+class HeightFrameLike(Protocol):
+    """A height frame, what stage 3 counts (docs/contracts.md).
+
+    ``heights`` (N_v, 2): the tiling vertices (or a Monte Carlo configuration) in one
+    force scale; ``lattice`` (2, 2): columns the two true periods Gamma(a_1),
+    Gamma(a_2) of the height field. :class:`forcespace.tiling.ForceTiling` and
+    :class:`forcespace.montecarlo.sample.HeightFrame` are height frames.
+    """
+
+    @property
+    def heights(self) -> np.ndarray: ...
+    @property
+    def lattice(self) -> np.ndarray: ...
+
+
 @dataclass(frozen=True)
 class FrameCounts:
     """Integer ordered-pair counts of one frame (before any normalisation)."""
@@ -114,7 +130,7 @@ class FrameCounts:
     area: float  # |Gamma_1 x Gamma_2| [force scale^2]
 
 
-def frame_arrays(frame: Any, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def frame_arrays(frame: HeightFrameLike, index: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Validated ``(heights (N_v, 2), lattice (2, 2), det > 0)`` of a height frame.
 
     A left-handed basis has its second period negated (the lattice is unchanged).

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from typing import ClassVar
 
 import numpy as np
@@ -40,7 +41,7 @@ from forcespace.freeenergy.ideal import box_area_array, box_area_derivative_arra
 from forcespace.freeenergy.parallel import map_tasks
 from forcespace.freeenergy.statistics import block_average
 from forcespace.montecarlo.box import box_area
-from forcespace.montecarlo.sample import MonteCarloParams, monte_carlo
+from forcespace.montecarlo.sample import MonteCarloParams, MonteCarloRun, monte_carlo
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback
 from forcespace.results import Provenance, Result
@@ -280,6 +281,35 @@ def box_f_p_star(
         1.0 / box_area(mu, sigma) - du_dmu / (n_v * a_prime),
         abs(du_dmu_err / (n_v * a_prime)),
     )
+
+
+def implied_f_p_star(run: MonteCarloRun) -> tuple[float, float]:
+    """(f_p*, error) that makes an NVT run's box the minimum of f (METHODS.md 6.3 B).
+
+    F(A) = N f A - N ln A + eps(A) is stationary at A = A(mu) when
+    f = 1/A - <dU/dmu>/(N A'(mu)): the vertex gas's pressure per vertex, beta P/N_v
+    (:func:`box_f_p_star` at the run's box, <dU/dmu> by block averages over 10 blocks).
+    """
+    from forcespace.stats import block_average as stats_block_average
+
+    p = run.params
+    d = np.asarray(run.du_dmu, dtype=float)
+    mean, err = stats_block_average(d, 10) if d.size >= 20 else (float(d.mean()), math.nan)
+    return box_f_p_star(mean, err, p.n_vertices, p.mu_init, p.sigma)
+
+
+def centred_nodes(nodes: Sequence[float], mu_data: float) -> tuple[float, ...]:
+    """The mechanical route's nodes moved to bracket the point's own tiling-box mu.
+
+    ``nodes`` (e.g. the table's ``mechanical_mu``) give how many nodes and their span;
+    they are centred on ``mu_data`` (where the root lies when the theory is right; a
+    root outside the span is reported as such, never extrapolated).
+
+    >>> centred_nodes((0.25, 0.35, 0.45), 0.5)
+    (0.4, 0.5, 0.6)
+    """
+    half = 0.5 * (max(nodes) - min(nodes))
+    return bracketing_nodes(mu_data, half, len(nodes))
 
 
 def mechanical_f_p_star(fit: PexFit, mu_target: float, sigma: float) -> tuple[float, float]:

@@ -26,6 +26,10 @@ attributes (where scalars live) are covered by a SHA-256 digest in
 file and the dataset or group. Files written before checksums existed carry
 neither and load as before. :func:`verify_result` reads a whole file, so that
 every checksum is checked, without building the result.
+
+Moved classes: a file records its classes' paths as written; a class since moved to
+another module is found through :data:`MOVED_CLASSES` (old path -> today's), so older
+files load unchanged.
 """
 
 from __future__ import annotations
@@ -38,7 +42,9 @@ import os
 import sys
 import tempfile
 import threading
+from collections.abc import Mapping
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, TypeVar
 
 import h5py
@@ -56,6 +62,25 @@ _JSON_PREFIX = "json:"
 _DIGEST_ATTR = "__attrs_sha256__"
 _SHAPE_ATTR = "__shape__"
 _NOT_DIGESTED = (_DIGEST_ATTR, "complete")  # "complete" is set after the digest
+
+#: Classes that moved to another module, by the class path older files record.
+#: Files keep what they were written with; on load the old path names today's class.
+MOVED_CLASSES: Mapping[str, str] = MappingProxyType(
+    {  # issue 15: the stages own their result and parameter types
+        "forcespace.study.pipeline:TilingSeries": "forcespace.tiling.series:TilingSeries",
+        "forcespace.study.pipeline:SimulatedRheology": (
+            "forcespace.suspension.summary:SimulatedRheology"
+        ),
+        "forcespace.study.pipeline:SummaryParams": "forcespace.suspension.summary:SummaryParams",
+        "forcespace.study.pipeline:RefinedPotential": (
+            "forcespace.montecarlo.data_box:RefinedPotential"
+        ),
+        "forcespace.study.pipeline:Calibration": "forcespace.freeenergy.calibrate:Calibration",
+        "forcespace.study.pipeline:CalibrationParams": (
+            "forcespace.freeenergy.calibrate:CalibrationParams"
+        ),
+    }
+)
 
 
 def save_result(result: Any, path: str | Path) -> Path:
@@ -122,7 +147,7 @@ def load_result(path: str | Path, cls: type[T] | None = None) -> T:
     with handle:
         if not bool(handle.attrs.get("complete", False)):
             raise IncompleteResultError(f"{path}: result was never marked complete")
-        stored = str(handle.attrs.get(_CLASS_ATTR, ""))
+        stored = current_class_path(str(handle.attrs.get(_CLASS_ATTR, "")))
         if cls is not None and stored != _class_path(cls):
             expected = _class_path(cls)
             raise DataFormatError(f"{path}: holds a {stored or 'unknown'}, expected {expected}")
@@ -224,14 +249,23 @@ def _class_path(cls: type) -> str:
     return f"{cls.__module__}:{cls.__qualname__}"
 
 
+def current_class_path(name: str) -> str:
+    """Today's ``module:qualname`` of a class path a file records (:data:`MOVED_CLASSES`).
+
+    >>> current_class_path("forcespace.study.pipeline:TilingSeries")
+    'forcespace.tiling.series:TilingSeries'
+    """
+    return MOVED_CLASSES.get(name, name)
+
+
 def _resolve_class(name: str, path: Path) -> type:
-    """The dataclass named ``module:qualname``.
+    """The dataclass named ``module:qualname`` (or where it moved: :data:`MOVED_CLASSES`).
 
     Only forcespace modules are imported on demand; a class from another module
     (e.g. a user's or a test's own result type) is resolved only if that module is
     already imported, and whatever is resolved must be a dataclass.
     """
-    module_name, _, qualname = name.partition(":")
+    module_name, _, qualname = current_class_path(name).partition(":")
     ours = module_name == "forcespace" or module_name.startswith("forcespace.")
     if not ours and module_name not in sys.modules:
         raise DataFormatError(

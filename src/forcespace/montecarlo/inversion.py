@@ -67,7 +67,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any, ClassVar
+from collections.abc import Iterable
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from scipy import sparse
@@ -81,6 +82,9 @@ from forcespace.potential.invert import PotentialParams, potential_from_v2
 from forcespace.potential.model import EffectivePotential, fermi_cutoff
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
+
+if TYPE_CHECKING:
+    from forcespace.correlation.histogram import HeightFrameLike
 
 METHODS = ("imc", "ibi")
 STARTS = ("pmf", "bare", "ideal")
@@ -254,7 +258,7 @@ def polar_basis(
     return PolarBasis(values=values, shape=shape, n_basis=n_basis)
 
 
-def data_configuration(frames: Any, n_v: int, seed: int = 0) -> np.ndarray:
+def data_configuration(frames: Iterable[HeightFrameLike], n_v: int, seed: int = 0) -> np.ndarray:
     """Fractional coordinates (n_v, 2) of the data's own vertices, to start a chain.
 
     Takes the frame whose N_v is closest to ``n_v`` (frames: objects with ``heights``

@@ -238,7 +238,7 @@ def _from_mc(run: Any) -> dict[str, tuple[float, float]]:
         "mc_starts_z": (_f(getattr(run, "starts_energy_z", math.nan)), math.nan),
     }
     if not npt and len(run.du_dmu) >= 2:
-        from forcespace.study.pipeline import implied_f_p_star
+        from forcespace.freeenergy.mechanical import implied_f_p_star
 
         out["f_p_star_implied"] = implied_f_p_star(run)
     return out

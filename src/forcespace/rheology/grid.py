@@ -1,5 +1,8 @@
 """The (phi, sigma) grid of state points read by ``flow_diagram`` (stage 7).
 
+A study's points (in grid order) go onto the grid by :func:`grid_axes` and
+:func:`place_on_grid` (cells without a point stay NaN).
+
 Two file formats, both read into the keyword arguments of ``flow_diagram``:
 
 * ``.csv`` in long format, one state point per row, a header naming the columns
@@ -20,12 +23,13 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import IO
 
 import numpy as np
 
-from forcespace.errors import DataFormatError
+from forcespace.errors import DataFormatError, ParameterError
 
 REQUIRED = ("phi", "sigma", "mu_star")
 OPTIONAL = (
@@ -82,6 +86,36 @@ def grid_from_rows(rows: list[dict[str, float]], name: str) -> dict[str, np.ndar
             out[c][i, j] = r.get(c, math.nan)
     out["phi"], out["sigma"] = phi, sigma
     return out
+
+
+def grid_axes(phi: np.ndarray, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(phi axis, sigma axis, index (P,) -> flat position) of the points in the product
+    of their phi and sigma values; cells without a point stay NaN downstream (a grid
+    with a point dropped, e.g. one that shear-jams).
+
+    >>> grid_axes(np.array([0.76, 0.76, 0.8]), np.array([10.0, 100.0, 10.0]))[2].tolist()
+    [0, 1, 2]
+    """
+    phis = np.unique(phi)
+    sigmas = np.unique(sigma)
+    flat = np.searchsorted(phis, phi) * sigmas.size + np.searchsorted(sigmas, sigma)
+    if np.unique(flat).size != flat.size:
+        raise ParameterError("rheology: the grid holds the same (phi, sigma) point twice")
+    return phis, sigmas, flat
+
+
+def place_on_grid(
+    values: Sequence[float] | np.ndarray, flat: np.ndarray, shape: tuple[int, int]
+) -> np.ndarray:
+    """(n_phi, n_sigma) grid of per-point ``values`` (P,) at the ``flat`` positions of
+    :func:`grid_axes`, NaN where the grid has no point.
+
+    >>> place_on_grid([1.0, 2.0], np.array([0, 3]), (2, 2)).tolist()
+    [[1.0, nan], [nan, 2.0]]
+    """
+    out = np.full(shape[0] * shape[1], np.nan)
+    out[flat] = values
+    return out.reshape(shape)
 
 
 def load_grid(path: str | Path) -> dict[str, np.ndarray]:

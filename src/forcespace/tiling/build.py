@@ -36,6 +36,7 @@ from forcespace.results import Provenance, Result
 from forcespace.tiling.faces import trace_faces
 from forcespace.tiling.heights import integrate_heights
 from forcespace.tiling.network import (
+    SnapshotLike,
     balance_forces,
     giant_component,
     network_from_snapshot,
@@ -160,10 +161,10 @@ def _rotate(a: np.ndarray) -> np.ndarray:
     return np.array([a[1], -a[0]])
 
 
-def _raw_tiling(snapshot: object, params: TilingParams) -> ForceTiling:
+def _raw_tiling(snapshot: SnapshotLike, params: TilingParams) -> ForceTiling:
     """The tiling at force scale 1 (forces in F0)."""
     net = network_from_snapshot(snapshot, params.min_force)
-    n_part = int(snapshot.n_particles)  # type: ignore[attr-defined]
+    n_part = int(snapshot.n_particles)
     mean_degree = 2.0 * net.n_edges / max(n_part, 1)
     if params.reflect_y:
         net = reflect_network_y(net)
@@ -205,7 +206,7 @@ def _raw_tiling(snapshot: object, params: TilingParams) -> ForceTiling:
     pressure = float(gamma_y[0] - gamma_x[1])
     area = abs(float(gamma_x[0] * gamma_y[1] - gamma_x[1] * gamma_y[0]))
     big = sig_t * cell.area
-    imposed = float(snapshot.sigma)  # type: ignore[attr-defined]
+    imposed = float(snapshot.sigma)
     sxy = stress_to_code(imposed) if math.isfinite(imposed) else math.nan
 
     h_force = np.empty((2 * net.n_edges, 2))
@@ -241,8 +242,8 @@ def _raw_tiling(snapshot: object, params: TilingParams) -> ForceTiling:
         le_offset=delta,
         reflected=params.reflect_y,
         lattice_flipped=flipped,
-        strain=float(snapshot.strain),  # type: ignore[attr-defined]
-        shear_rate=float(snapshot.shear_rate),  # type: ignore[attr-defined]
+        strain=float(snapshot.strain),
+        shear_rate=float(snapshot.shear_rate),
         imposed_sigma=imposed,
         n_particles=n_part,
         n_crossings=n_cross,
@@ -312,7 +313,7 @@ _FINITE_FIELDS = (
 )
 
 
-def check_snapshot_finite(snapshot: object, label: str = "snapshot") -> None:
+def check_snapshot_finite(snapshot: SnapshotLike, label: str = "snapshot") -> None:
     """Raise :class:`DataFormatError` ``"{label}: positions[i, j] = nan: non-finite value"``
     for the first NaN or infinity in the data a tiling reads (positions, radii, box,
     pair forces, drag), so bad data is named, not misdiagnosed downstream."""
@@ -320,11 +321,11 @@ def check_snapshot_finite(snapshot: object, label: str = "snapshot") -> None:
         require_finite(getattr(snapshot, name), f"{label}: {name}")
 
 
-def _state_key(snapshot: object) -> tuple[int, float, float]:
-    radii = np.asarray(snapshot.radii)  # type: ignore[attr-defined]
-    box = np.asarray(snapshot.box_size)  # type: ignore[attr-defined]
+def _state_key(snapshot: SnapshotLike) -> tuple[int, float, float]:
+    radii = np.asarray(snapshot.radii)
+    box = np.asarray(snapshot.box_size)
     phi = float(np.sum(np.pi * radii**2) / (box[0] * box[1]))
-    return (int(radii.shape[0]), round(phi, 4), float(snapshot.sigma))  # type: ignore[attr-defined]
+    return (int(radii.shape[0]), round(phi, 4), float(snapshot.sigma))
 
 
 def _scale_for(raw: Sequence[ForceTiling], params: TilingParams) -> float:
@@ -346,7 +347,7 @@ def _scale_for(raw: Sequence[ForceTiling], params: TilingParams) -> float:
     return mean_gyy / params.sigma_box
 
 
-def build_tiling(snapshot: object, params: TilingParams | None = None) -> ForceTiling:
+def build_tiling(snapshot: SnapshotLike, params: TilingParams | None = None) -> ForceTiling:
     """The force tiling of one snapshot (:class:`~forcespace.suspension.snapshot.Snapshot`).
 
     With ``scale="sigma_box"`` the frame is its own state point: Gamma_yy = sigma_box.
@@ -359,7 +360,7 @@ def build_tiling(snapshot: object, params: TilingParams | None = None) -> ForceT
 
 
 def build_tilings(
-    snapshots: Sequence[object],
+    snapshots: Sequence[SnapshotLike],
     params: TilingParams | None = None,
     progress: ProgressCallback | None = None,
     labels: Sequence[str] | None = None,

@@ -21,6 +21,7 @@ exactly (to round-off), bridges carry f~ = 0, and b = 0 gives f~ = f.
 from __future__ import annotations
 
 import dataclasses
+from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
@@ -33,6 +34,7 @@ from forcespace.geometry.lees_edwards import sheared_box_cell
 __all__ = [
     "BalancedForces",
     "ForceNetwork",
+    "SnapshotLike",
     "balance_forces",
     "giant_component",
     "laplacian",
@@ -89,21 +91,66 @@ class ForceNetwork:
         return (self.branch.T @ f) / self.cell.area
 
 
-def network_from_snapshot(snapshot: object, min_force: float = 0.0) -> ForceNetwork:
+class SnapshotLike(Protocol):
+    """What a tiling reads of a snapshot (stage 2's input; N particles, E pairs).
+
+    :class:`forcespace.suspension.snapshot.Snapshot` is one, from the simulator or from
+    LF_DEM files (:mod:`forcespace.io.lfdem`); the conventions are its module's (pairs
+    i < j stored once with their image shift, forces by i on j).
+    """
+
+    @property
+    def positions(self) -> np.ndarray: ...  # (N, 2) [a], centred cell
+    @property
+    def radii(self) -> np.ndarray: ...  # (N,) [a]
+    @property
+    def box_size(self) -> np.ndarray: ...  # (2,) (L_x, L_y) [a]
+    @property
+    def le_offset(self) -> float: ...  # Lees-Edwards offset [a]
+    @property
+    def strain(self) -> float: ...  # cumulated strain
+    @property
+    def shear_rate(self) -> float: ...  # [gamma_dot0]
+    @property
+    def sigma(self) -> float: ...  # imposed shear stress [sigma0] (nan in rate control)
+    @property
+    def pair_i(self) -> np.ndarray: ...  # (E,) int, i < j
+    @property
+    def pair_j(self) -> np.ndarray: ...  # (E,) int
+    @property
+    def pair_shift(self) -> np.ndarray: ...  # (E, 2) int, image of j
+    @property
+    def force_contact(self) -> np.ndarray: ...  # (E, 2) [F0] by i on j
+    @property
+    def force_repulsion(self) -> np.ndarray: ...  # (E, 2) [F0] by i on j
+    @property
+    def force_lubrication(self) -> np.ndarray: ...  # (E, 2) [F0] by i on j
+    @property
+    def drag_force(self) -> np.ndarray: ...  # (N, 2) [F0] one-body Stokes drag
+    @property
+    def drag_torque(self) -> np.ndarray: ...  # (N,) [F0 a]
+    @property
+    def n_particles(self) -> int: ...  # N
+    @property
+    def cell(self) -> PeriodicCell: ...  # the Lees-Edwards cell
+    @property
+    def pair_force(self) -> np.ndarray: ...  # (E, 2) [F0] total pair force by i on j
+
+
+def network_from_snapshot(snapshot: SnapshotLike, min_force: float = 0.0) -> ForceNetwork:
     """The network of every pair whose total pair force has |f| > ``min_force`` [F0].
 
-    ``snapshot`` is a :class:`forcespace.suspension.snapshot.Snapshot` (decision 6:
-    contact, lubrication and repulsion all count).
+    Decision 6: contact, lubrication and repulsion all count.
     """
-    force = np.asarray(snapshot.pair_force, dtype=np.float64)  # type: ignore[attr-defined]
+    force = np.asarray(snapshot.pair_force, dtype=np.float64)
     keep = np.flatnonzero(np.hypot(force[:, 0], force[:, 1]) > min_force)
-    n = snapshot.n_particles  # type: ignore[attr-defined]
+    n = snapshot.n_particles
     return ForceNetwork(
-        positions=np.asarray(snapshot.positions, dtype=np.float64),  # type: ignore[attr-defined]
-        cell=snapshot.cell,  # type: ignore[attr-defined]
-        tail=np.asarray(snapshot.pair_i, dtype=np.int64)[keep],  # type: ignore[attr-defined]
-        head=np.asarray(snapshot.pair_j, dtype=np.int64)[keep],  # type: ignore[attr-defined]
-        shift=np.asarray(snapshot.pair_shift, dtype=np.int64)[keep],  # type: ignore[attr-defined]
+        positions=np.asarray(snapshot.positions, dtype=np.float64),
+        cell=snapshot.cell,
+        tail=np.asarray(snapshot.pair_i, dtype=np.int64)[keep],
+        head=np.asarray(snapshot.pair_j, dtype=np.int64)[keep],
+        shift=np.asarray(snapshot.pair_shift, dtype=np.int64)[keep],
         force=force[keep],
         particle=np.arange(n, dtype=np.int64),
         edge_pair=keep.astype(np.int64),
