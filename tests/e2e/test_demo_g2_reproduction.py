@@ -1,5 +1,7 @@
-"""Issue 13's decisive check: at the demo's (0.76, 10) the pipeline's inverted potential
-reproduces the data's g2 (chi2 per bin <= 2, from a chain that converged).
+"""Issue 13's decisive check: at (0.76, 10), with the demo's simulation, tiling and g2
+(N = 200, 40 frames; the point of the demo the issue was written on), the pipeline's
+inversion with its full default protocol reproduces the data's g2 (chi2 per bin <= 2,
+from a chain that converged).
 
 It does not, and this test says so as a strict expected failure: if a change makes it
 pass, the run reports XPASS as a failure and docs/theory.md (section 3) must be
@@ -37,6 +39,8 @@ def test_demo_point_inversion_reproduces_g2(tmp_path: Path) -> None:
     grid = re.search(r"\[grid\]\n(.*?)\n\[", text, flags=re.S)
     assert grid is not None
     text = text.replace(grid.group(1), "points = [[0.76, 10]]\n")
+    # the inversion's full protocol (RefineParams' defaults), not the demo's cut-down one
+    text = re.sub(r"\[refine\]\n.*?\n\[", "[refine]\n\n[", text, count=1, flags=re.S)
     path = tmp_path / "study.toml"
     path.write_text(text)
     study = load_study(path, registry=REGISTRY)
