@@ -31,19 +31,21 @@ _FLAGS = ("h_max", "bin_width", "fit_h_max", "lobe_r_min", "lobe_r_max", "n_boot
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace correlate``."""
+    from forcespace.commands._flags import add_param_flag
     from forcespace.commands._overwrite import add_force_argument
+    from forcespace.correlation.g2 import CorrelationParams as P
 
     parser.add_argument("inputs", nargs="+", type=Path, help="frame files (.h5, .npz) or folders")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
     add_force_argument(parser)
     parser.add_argument("--params", type=Path, default=None, help="TOML file of CorrelationParams")
-    parser.add_argument("--h-max", type=float, default=None, help="window half-width (12)")
-    parser.add_argument("--bin-width", type=float, default=None, help="Cartesian bin width (0.1)")
-    parser.add_argument("--fit-h-max", type=float, default=None, help="clustering fit range (0.5)")
-    parser.add_argument("--lobe-r-min", type=float, default=None, help="lobe annulus inner radius")
-    parser.add_argument("--lobe-r-max", type=float, default=None, help="lobe annulus outer radius")
-    parser.add_argument("--n-bootstrap", type=int, default=None, help="lobe-angle resamples (200)")
-    parser.add_argument("--seed", type=int, default=None, help="bootstrap seed (0)")
+    add_param_flag(parser, P, "h_max", "window half-width", type=float)
+    add_param_flag(parser, P, "bin_width", "Cartesian bin width", type=float)
+    add_param_flag(parser, P, "fit_h_max", "clustering fit range", type=float)
+    add_param_flag(parser, P, "lobe_r_min", "lobe annulus inner radius", type=float)
+    add_param_flag(parser, P, "lobe_r_max", "lobe annulus outer radius", type=float)
+    add_param_flag(parser, P, "n_bootstrap", "lobe-angle resamples", type=int)
+    add_param_flag(parser, P, "seed", "bootstrap seed", type=int)
     parser.add_argument("--threads", type=int, default=None, help="numba threads (default: all)")
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
 

@@ -23,21 +23,25 @@ _FLAGS = ("n_v", "f_p_star", "calibrate_mu", "calibrate_with", "sigma", "n_sweep
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace freeenergy``."""
+    from forcespace.commands._flags import add_param_flag
     from forcespace.commands._overwrite import add_force_argument
+    from forcespace.freeenergy.curve import FreeEnergyParams as P
 
     parser.add_argument("potential", type=Path, help="EffectivePotential result file (.h5)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
     add_force_argument(parser)
     parser.add_argument("--params", type=Path, default=None, help="TOML file of FreeEnergyParams")
-    parser.add_argument("--n-v", type=int, default=None, help="physical N_v (3000)")
-    parser.add_argument("--f-p-star", type=float, default=None, help="f_p* (6.5e-4)")
-    parser.add_argument("--calibrate-mu", type=float, default=None, help="fit f_p* to this mu*")
-    parser.add_argument("--calibrate-with", default=None, help="mechanical | npt | paper")
-    parser.add_argument("--estimators", default=None, help="comma list: mechanical,npt,paper")
-    parser.add_argument("--sigma", type=float, default=None, help="tiling box sigma (15)")
-    parser.add_argument("--n-sweeps", type=int, default=None, help="NVT sweeps per node (1000)")
-    parser.add_argument("--npt-sweeps", type=int, default=None, help="NPT sweeps (4000)")
-    parser.add_argument("--seed", type=int, default=None, help="random seed (0)")
+    add_param_flag(parser, P, "n_v", "physical N_v", type=int)
+    add_param_flag(parser, P, "f_p_star", "f_p*", type=float)
+    add_param_flag(
+        parser, P, "calibrate_mu", "fit f_p* to this mu*", type=float, none="f_p* as given"
+    )
+    add_param_flag(parser, P, "calibrate_with", "estimator of the fit: mechanical | npt | paper")
+    add_param_flag(parser, P, "estimators", "comma list of mechanical, npt, paper")
+    add_param_flag(parser, P, "sigma", "Gamma_yy of the tiling box", type=float)
+    add_param_flag(parser, P, "n_sweeps", "NVT sweeps per node", type=int)
+    add_param_flag(parser, P, "npt_sweeps", "NPT sweeps", type=int)
+    add_param_flag(parser, P, "seed", "random seed", type=int)
     parser.add_argument("--workers", type=int, default=1, help="processes for independent runs")
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
 

@@ -26,23 +26,27 @@ _FLAGS = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace mc``."""
+    from forcespace.commands._flags import add_param_flag
     from forcespace.commands._overwrite import add_force_argument
+    from forcespace.montecarlo.sample import MonteCarloParams as P
 
     parser.add_argument("potential", help="EffectivePotential file (.h5), or 'zero', 'hard_core'")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
     add_force_argument(parser)
     parser.add_argument("--params", type=Path, default=None, help="TOML file of MonteCarloParams")
-    parser.add_argument("--n-vertices", type=int, default=None, help="N_v (3000)")
-    parser.add_argument("--ensemble", choices=("npt", "nvt"), default=None, help="npt or nvt")
-    parser.add_argument("--mu-init", type=float, default=None, help="initial / fixed mu")
-    parser.add_argument("--f-p-star", type=float, default=None, help="f_p* (6.5e-4)")
-    parser.add_argument("--sigma", type=float, default=None, help="Gamma_yy (15)")
-    parser.add_argument("--n-sweeps", type=int, default=None, help="production sweeps")
-    parser.add_argument("--n-tune-sweeps", type=int, default=None, help="tuning sweeps")
-    parser.add_argument("--pair-counting", choices=("once", "seed_double"), default=None)
-    parser.add_argument("--record-every", type=int, default=None, help="sweeps between records")
-    parser.add_argument("--n-saved-frames", type=int, default=None, help="saved configurations")
-    parser.add_argument("--seed", type=int, default=None, help="random seed")
+    add_param_flag(parser, P, "n_vertices", "N_v", type=int)
+    add_param_flag(parser, P, "ensemble", "npt or nvt", choices=("npt", "nvt"))
+    add_param_flag(parser, P, "mu_init", "initial / fixed mu", type=float)
+    add_param_flag(parser, P, "f_p_star", "f_p*", type=float)
+    add_param_flag(parser, P, "sigma", "Gamma_yy of the tiling box", type=float)
+    add_param_flag(parser, P, "n_sweeps", "production sweeps", type=int)
+    add_param_flag(parser, P, "n_tune_sweeps", "tuning sweeps", type=int)
+    add_param_flag(
+        parser, P, "pair_counting", "i < j or the paper's i != j", choices=("once", "seed_double")
+    )
+    add_param_flag(parser, P, "record_every", "sweeps between records", type=int)
+    add_param_flag(parser, P, "n_saved_frames", "saved configurations", type=int)
+    add_param_flag(parser, P, "seed", "random seed", type=int)
     parser.add_argument("--no-progress", action="store_true", help="draw no progress bar")
 
 

@@ -19,16 +19,18 @@ _FLAGS = ("h_hc", "h_co", "smoothing_bins", "min_counts", "v2_clip")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace potential``."""
+    from forcespace.commands._flags import add_param_flag
     from forcespace.commands._overwrite import add_force_argument
+    from forcespace.potential.invert import PotentialParams as P
 
     parser.add_argument("input", type=Path, help="PairCorrelation result file (.h5)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
     add_force_argument(parser)
-    parser.add_argument("--h-hc", type=float, default=None, help="hard-core scale (0.02)")
-    parser.add_argument("--h-co", type=float, default=None, help="Fermi cut-off centre (10)")
-    parser.add_argument("--smoothing-bins", type=float, default=None, help="g2 smoothing (1 bin)")
-    parser.add_argument("--min-counts", type=int, default=None, help="low-count threshold (20)")
-    parser.add_argument("--v2-clip", type=float, default=None, help="|V2| clip if low counts (5)")
+    add_param_flag(parser, P, "h_hc", "hard-core scale", type=float)
+    add_param_flag(parser, P, "h_co", "Fermi cut-off centre", type=float)
+    add_param_flag(parser, P, "smoothing_bins", "g2 smoothing [bins]", type=float)
+    add_param_flag(parser, P, "min_counts", "low-count threshold", type=int)
+    add_param_flag(parser, P, "v2_clip", "|V2| clip where counts are low", type=float)
 
 
 def run(args: argparse.Namespace) -> int:

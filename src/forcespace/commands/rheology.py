@@ -19,15 +19,24 @@ HELP = "viscosity, flow curves and the DST flow diagram from a grid of mu*(phi, 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace rheology``."""
+    from forcespace.commands._flags import field_default, param_help, shown
     from forcespace.commands._overwrite import add_force_argument
+    from forcespace.rheology.diagram import RheologyParams as P
 
     parser.add_argument("grid", type=Path, help="state-point grid (.csv or .npz)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
     add_force_argument(parser)
-    parser.add_argument("--law", default="power", help="power (seed Eq. 7) | boyer")
-    parser.add_argument("--mu-c", type=float, default=None, help="mu_c (default mu*(0.80, 100))")
-    parser.add_argument("--interpolant", default="pchip", help="pchip | spline")
-    parser.add_argument("--no-wyart-cates", action="store_true", help="skip the Wyart-Cates fit")
+    parser.add_argument("--law", help=param_help(P, "law", "power (seed Eq. 7) | boyer"))
+    parser.add_argument(
+        "--mu-c", type=float, help=param_help(P, "mu_c", "mu_c", none="mu*(mu_c_phi, mu_c_sigma)")
+    )
+    parser.add_argument("--interpolant", help=param_help(P, "interpolant", "pchip | spline"))
+    parser.add_argument(
+        "--no-wyart-cates",
+        action="store_true",
+        help="skip the Wyart-Cates fit: fit_wyart_cates = False "
+        f"(default {shown(field_default(P, 'fit_wyart_cates'))})",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -37,10 +46,11 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.rheology.grid import load_grid
 
     refuse_overwrite(args.output, args.force)
-    params = RheologyParams(
-        law=args.law, mu_c=args.mu_c, interpolant=args.interpolant,
-        fit_wyart_cates=not args.no_wyart_cates,
-    )  # fmt: skip
+    flags = {"law": args.law, "mu_c": args.mu_c, "interpolant": args.interpolant}
+    flags = {k: v for k, v in flags.items() if v is not None}
+    if args.no_wyart_cates:
+        flags["fit_wyart_cates"] = False
+    params = RheologyParams.from_mapping(flags)
     check_output(args.output)
     grid = load_grid(args.grid)
     phi, sigma, mu = grid.pop("phi"), grid.pop("sigma"), grid.pop("mu_star")

@@ -50,7 +50,9 @@ MEAN_COLUMNS = ("n_v", "sigma", "pressure", "n1", "area", "rho_v", "mu", "stress
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace tile``."""
+    from forcespace.commands._flags import add_param_flag
     from forcespace.commands._overwrite import add_force_argument
+    from forcespace.tiling.build import TilingParams as P
 
     parser.add_argument("trajectory", nargs="?", type=Path, help="a stored Trajectory (.h5)")
     parser.add_argument(
@@ -58,14 +60,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("-o", "--output", type=Path, required=True, help="output folder")
     add_force_argument(parser)
-    parser.add_argument("--sigma-box", type=float, default=15.0, help="mean Gamma_yy (15)")
-    parser.add_argument(
-        "--scale",
+    add_param_flag(parser, P, "sigma_box", "mean Gamma_yy of each state point", type=float)
+    add_param_flag(
+        parser, P, "scale", "force scale of the heights (decision 7)",
         choices=("sigma_box", "imposed_stress", "fixed"),
-        default="sigma_box",
-        help="force scale of the heights (decision 7: sigma_box)",
-    )
-    parser.add_argument("--min-force", type=float, default=0.0, help="edge threshold [F0]")
+    )  # fmt: skip
+    add_param_flag(parser, P, "min_force", "edge threshold [F0]", type=float)
     parser.add_argument(
         "--strain-min",
         type=float,
@@ -126,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.tiling.build import TilingParams, build_tilings
 
     refuse_overwrite(args.output, args.force, folder=True)
-    params = TilingParams(scale=args.scale, sigma_box=args.sigma_box, min_force=args.min_force)
+    flags = {k: getattr(args, k) for k in ("scale", "sigma_box", "min_force")}
+    params = TilingParams.from_mapping({k: v for k, v in flags.items() if v is not None})
     check_output(args.output, folder=True)
     snaps, note = _snapshots(args)
     if not snaps:
