@@ -84,7 +84,10 @@ def test_the_readme_dst_pair_is_adjacent_in_the_densest_row_with_a_row_below() -
 
 @pytest.mark.slow
 def test_the_demo_densest_row_thickens_discontinuously(tmp_path: Path) -> None:
-    """Both points of the README's pair, simulated as the demo does (about 5 core-minutes)."""
+    """Both points of the README's pair, as the demo simulates them.
+
+    Measured 2026-12-16 21:40 UTC: 278 core-s, 6 min 29 s wall at a load of 4-5 on 2 cores.
+    """
     phi, s1, s2 = _dst_pair()
     demo = dataclasses.replace(_demo(), grid=(StatePoint(phi, s1), StatePoint(phi, s2)))
     stages = [s for s in PIPELINE if s.name in ("simulate", "summarize")]
