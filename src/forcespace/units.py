@@ -41,8 +41,3 @@ GAMMA_DOT0: float = 1.0
 def stress_to_code(sigma: float) -> float:
     """Convert a stress in sigma0 to the code's force density F0/a^2."""
     return sigma * SIGMA0
-
-
-def stress_from_code(sigma_code: float) -> float:
-    """Convert a stress in F0/a^2 to sigma0."""
-    return sigma_code / SIGMA0

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from forcespace.suspension import laws
-from forcespace.suspension.kernels import gather, resistive_forces
+from forcespace.suspension.kernels import PairForm, gather, resistive_forces
 
 
 def _pair(lam: float, r: float, c_n: float, c_l: float, angle: float = 0.3):
@@ -22,7 +22,8 @@ def _forces(u, n, coef, rate=0.0, ly=10.0, shift=(0, 0)):
     pi = np.array([0])
     pj = np.array([1])
     sh = np.array([shift], dtype=np.int64)
-    return resistive_forces(u, rate, ly, pi, pj, sh, n[None, :], coef, np.array([True]))
+    form = PairForm(pi, pj, sh, n[None, :], coef, np.array([True]))
+    return resistive_forces(u, rate, ly, form)
 
 
 @pytest.mark.parametrize("lam", [1.0, 1.4, 1 / 1.4])

@@ -40,9 +40,8 @@ def test_lubrication_matches_lfdem_output():
         for k in np.flatnonzero(free):
             c_n = 1.0 / (xi[k] + 1e-3)
             coef[k] = laws.lubrication_form(ai[k], aj[k], r[k], c_n, max(np.log(c_n), 0.0), True)
-        f, _, _ = kernels.resistive_forces(
-            u, s.shear_rate, s.box_size[1], s.pair_i, s.pair_j, s.pair_shift, nv, coef, free
-        )
+        form = kernels.PairForm(s.pair_i, s.pair_j, s.pair_shift, nv, coef, free)
+        f = kernels.resistive_forces(u, s.shear_rate, s.box_size[1], form).force
         ref = s.force_lubrication
         m = free & (np.linalg.norm(ref, axis=1) > 1e-6)
         assert m.sum() > 300
@@ -70,9 +69,8 @@ def test_normal_contact_force_matches_lfdem_output():
         coef = np.zeros((r.size, 6))
         for k in np.flatnonzero(c):
             coef[k] = laws.lubrication_form(ai[k], aj[k], r[k], 4 * 2000 * 1e-3, np.log(1e3), True)
-        f, _, _ = kernels.resistive_forces(
-            u, s.shear_rate, s.box_size[1], s.pair_i, s.pair_j, s.pair_shift, nv, coef, c
-        )
+        form = kernels.PairForm(s.pair_i, s.pair_j, s.pair_shift, nv, coef, c)
+        f = kernels.resistive_forces(u, s.shear_rate, s.box_size[1], form).force
         spring = np.array(
             [laws.normal_spring(2000.0, a, b, x) for a, b, x in zip(ai, aj, r - ai - aj)]
         )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from forcespace.suspension.kernels import PairForm
 from forcespace.suspension.mkl_pardiso import pardiso_available
 from forcespace.suspension.resistance import (
     CholeskySolver,
@@ -27,17 +28,8 @@ BACKENDS = (
 def _matrix(state, m):
     pat = Pattern(state.radii.shape[0], state.pair_i, state.pair_j)
     out = pair_terms(state, m)
-    data = assemble(
-        state.radii,
-        state.pair_i,
-        state.pair_j,
-        out[0],
-        out[4],
-        out[3],
-        pat.diag_slot,
-        pat.pair_slot,
-        pat.nnz,
-    )
+    form = PairForm(state.pair_i, state.pair_j, state.shift, out.normal, out.coef, out.active)
+    data = assemble(state.radii, form, pat.diag_slot, pat.pair_slot, pat.nnz)
     return pat, data
 
 

@@ -51,7 +51,7 @@ def test_two_spheres_pushed_together_follow_reynolds():
         assert approach == pytest.approx(expected, rel=1e-10)
         # and the lubrication force on the pair matches the same law
         terms = pair_terms(state, m)
-        assert terms[4][0, 0] == pytest.approx(0.25 / (xi + m.delta), rel=1e-12)
+        assert terms.coef[0, 0] == pytest.approx(0.25 / (xi + m.delta), rel=1e-12)
 
 
 def test_stress_control_residual_and_balance(dense_state):
@@ -114,16 +114,13 @@ def test_lees_edwards_images_see_the_affine_flow(dense_state):
     u[:, 2] = -0.5 * rate
     u = u.ravel()
     terms = pair_terms(state, m)
-    normal, branch, _, active, coef = terms[:5]
-    args = (state.pair_i, state.pair_j, state.shift, normal, coef, active)
-    f, _, _ = kernels.resistive_forces(u, rate, state.box[1], *args)
+    normal, branch, active, coef = terms.normal, terms.branch, terms.active, terms.coef
+    form = kernels.PairForm(state.pair_i, state.pair_j, state.shift, normal, coef, active)
+    f = kernels.resistive_forces(u, rate, state.box[1], form).force
     assert (state.shift[active, 1] != 0).any()  # some pairs cross the boundary
     for k in np.flatnonzero(active):
         local = np.array([0.0, 0.0, -0.5 * rate, rate * branch[k, 1], 0.0, -0.5 * rate])
-        fk, _, _ = kernels.resistive_forces(
-            local,
-            0.0,
-            1.0,
+        one = kernels.PairForm(
             np.array([0]),
             np.array([1]),
             np.zeros((1, 2), dtype=np.int64),
@@ -131,6 +128,7 @@ def test_lees_edwards_images_see_the_affine_flow(dense_state):
             coef[k : k + 1],
             np.array([True]),
         )
+        fk = kernels.resistive_forces(local, 0.0, 1.0, one).force
         assert np.allclose(f[k], fk[0], rtol=1e-10, atol=1e-12)
 
 

@@ -157,11 +157,6 @@ class PairCorrelation(Result):
         """Radial bin centres (n_r,)."""
         return 0.5 * (self.r_edges[1:] + self.r_edges[:-1])
 
-    @property
-    def mean_rho_v(self) -> float:
-        """Mean vertex density <N_v / A> [1/force scale^2]."""
-        return float(np.mean(self.n_v / self.area))
-
 
 def _conclude(
     params: CorrelationParams,

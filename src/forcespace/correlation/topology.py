@@ -62,11 +62,6 @@ class TopologicalPairs(Result):
         """bonded / total per annulus (NaN where no pair was counted)."""
         return _ratio(self.bonded, self.total)
 
-    @property
-    def same_tile_fraction(self) -> np.ndarray:
-        """same_tile / total per annulus (NaN where no pair was counted)."""
-        return _ratio(self.same_tile, self.total)
-
 
 def _ratio(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     b = np.asarray(b, dtype=float)

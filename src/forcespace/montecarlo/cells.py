@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -31,6 +32,25 @@ from forcespace.potential.table import pair_energy, pair_energy_gradient
 
 # fast-math without "no infs / no NaNs": a hard disk returns inf and must propagate
 _FAST = {"reassoc", "contract", "nsz", "arcp"}
+
+
+class CellGeometry(NamedTuple):
+    """Geometry of the cells as the kernels read it."""
+
+    reduced: np.ndarray  # (2, 2) reduced box R (columns)
+    n_a: int  # cells along a
+    n_b: int  # cells along b
+    offsets: np.ndarray  # (n_off, 2) int64 cell offsets (da, db) to visit
+
+
+class CellStore(NamedTuple):
+    """Contents of the cells as the kernels read and (in the moves) update them."""
+
+    cell_id: np.ndarray  # (n_cells, cap) int64 member ids
+    cell_t: np.ndarray  # (n_cells, cap, 2) member reduced coordinates
+    cell_count: np.ndarray  # (n_cells,) members per cell
+    cell_of: np.ndarray  # (N,) cell of each vertex
+    slot_of: np.ndarray  # (N,) slot of each vertex in its cell
 
 
 @dataclasses.dataclass
@@ -72,13 +92,13 @@ class CellGrid:
         """Cartesian positions h = M s inside the box M's unit cell, (N, 2)."""
         return self.s @ self.matrix.T
 
-    def geometry(self) -> tuple:
-        """The tuple (R, n_a, n_b, offsets) passed to the njit kernels."""
-        return (self.reduced, self.n_a, self.n_b, self.offsets)
+    def geometry(self) -> CellGeometry:
+        """The cell geometry passed to the njit kernels."""
+        return CellGeometry(self.reduced, self.n_a, self.n_b, self.offsets)
 
-    def store(self) -> tuple:
-        """The tuple (cell_id, cell_t, cell_count, cell_of, slot_of) of the kernels."""
-        return (self.cell_id, self.cell_t, self.cell_count, self.cell_of, self.slot_of)
+    def store(self) -> CellStore:
+        """The cell contents passed to the njit kernels."""
+        return CellStore(self.cell_id, self.cell_t, self.cell_count, self.cell_of, self.slot_of)
 
 
 @njit(cache=True)
@@ -208,7 +228,7 @@ def local_energy(i, t0, t1, geometry, store, kargs):  # pragma: no cover
     """Sum of V(h_j + image - h) over every partner j != i and every image, for a
     vertex at reduced fractional position (t0, t1); vertex i itself is skipped."""
     reduced, n_a, n_b, offsets = geometry
-    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    cell_id, cell_t, cell_count = store.cell_id, store.cell_t, store.cell_count
     r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
     ca = min(int(t0 * n_a), n_a - 1)
     cb = min(int(t1 * n_b), n_b - 1)
@@ -222,7 +242,7 @@ def local_energy(i, t0, t1, geometry, store, kargs):  # pragma: no cover
                 continue
             u0 = cell_t[c, k, 0] + b0
             u1 = cell_t[c, k, 1] + b1
-            e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
+            e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, kargs)
     return e
 
 
@@ -238,7 +258,7 @@ def local_energy_change(i, t0, t1, n0, n1, geometry, store, kargs):  # pragma: n
             local_energy(i, t0, t1, geometry, store, kargs),
             local_energy(i, n0, n1, geometry, store, kargs),
         )
-    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    cell_id, cell_t, cell_count = store.cell_id, store.cell_t, store.cell_count
     r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
     # Cartesian offset of the new position from the old one
     w0 = n0 - t0
@@ -259,8 +279,8 @@ def local_energy_change(i, t0, t1, n0, n1, geometry, store, kargs):  # pragma: n
             u1 = cell_t[c, k, 1] + b1
             dx = r00 * u0 + r01 * u1
             dy = r10 * u0 + r11 * u1
-            e_old += pair_energy(dx, dy, *kargs)
-            e_new += pair_energy(dx - ex, dy - ey, *kargs)
+            e_old += pair_energy(dx, dy, kargs)
+            e_new += pair_energy(dx - ex, dy - ey, kargs)
     return e_old, e_new
 
 
@@ -272,7 +292,7 @@ def pair_sums(geometry, store, t, kargs, dmap):  # pragma: no cover
     self-image energy (1/2) sum_i sum_{n != 0} V(R n).
     """
     reduced, n_a, n_b, offsets = geometry
-    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    cell_id, cell_t, cell_count = store.cell_id, store.cell_t, store.cell_count
     r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
     d00, d01, d10, d11 = dmap[0, 0], dmap[0, 1], dmap[1, 0], dmap[1, 1]
     want_grad = d00 != 0.0 or d01 != 0.0 or d10 != 0.0 or d11 != 0.0
@@ -292,9 +312,9 @@ def pair_sums(geometry, store, t, kargs, dmap):  # pragma: no cover
                 u1 = cell_t[c, k, 1] + sb - t1
                 dx = r00 * u0 + r01 * u1
                 dy = r10 * u0 + r11 * u1
-                e += pair_energy(dx, dy, *kargs)
+                e += pair_energy(dx, dy, kargs)
                 if want_grad:
-                    gx, gy = pair_energy_gradient(dx, dy, *kargs)
+                    gx, gy = pair_energy_gradient(dx, dy, kargs)
                     w += gx * (d00 * dx + d01 * dy) + gy * (d10 * dx + d11 * dy)
     return e, w
 
@@ -322,7 +342,7 @@ def pair_energy_sum(geometry, store, t, kargs):  # pragma: no cover
     the order of the floating-point sum).
     """
     reduced, n_a, n_b, offsets = geometry
-    cell_id, cell_t, cell_count = store[0], store[1], store[2]
+    cell_id, cell_t, cell_count = store.cell_id, store.cell_t, store.cell_count
     r00, r01, r10, r11 = reduced[0, 0], reduced[0, 1], reduced[1, 0], reduced[1, 1]
     e = 0.0
     for i in range(t.shape[0]):
@@ -335,11 +355,11 @@ def pair_energy_sum(geometry, store, t, kargs):  # pragma: no cover
             if cell_id[home, k] > i:
                 u0 = cell_t[home, k, 0] - t0
                 u1 = cell_t[home, k, 1] - t1
-                e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
+                e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, kargs)
         for o in range(offsets.shape[0]):
             c, sa, sb = _offset_cell(ca, cb, offsets[o, 0], offsets[o, 1], n_a, n_b)
             for k in range(cell_count[c]):
                 u0 = cell_t[c, k, 0] + sa - t0
                 u1 = cell_t[c, k, 1] + sb - t1
-                e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, *kargs)
+                e += pair_energy(r00 * u0 + r01 * u1, r10 * u0 + r11 * u1, kargs)
     return e

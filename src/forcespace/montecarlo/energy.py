@@ -27,6 +27,7 @@ import numpy as np
 from forcespace.errors import ParameterError
 from forcespace.montecarlo.box import box_derivative_map, tiling_box
 from forcespace.montecarlo.cells import (
+    CellGeometry,
     CellGrid,
     build_grid,
     fill_cells,
@@ -119,7 +120,7 @@ def total_energies(
             grid.t = t
             if not fill_cells(t, grid.n_a, grid.n_b, *grid.store()):
                 grid = build_grid(s, grid.matrix, grid.cutoff, capacity=2 * grid.cell_id.shape[1])
-        geometry = (grid.reduced, grid.n_a, grid.n_b, half)
+        geometry = CellGeometry(grid.reduced, grid.n_a, grid.n_b, half)
         out[k] = factor * pair_energy_sum(geometry, grid.store(), grid.t, kargs)
     return out
 

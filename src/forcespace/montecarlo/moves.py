@@ -27,6 +27,7 @@ rejected.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -37,22 +38,40 @@ OK = 0
 OVERFLOW = 1
 
 
+class VertexDraws(NamedTuple):
+    """The random numbers of a chunk of M vertex moves dh = step * normals[m]."""
+
+    picks: np.ndarray  # (M,) int64 vertex ids
+    normals: np.ndarray  # (M, 2) standard normals
+    uniforms: np.ndarray  # (M,) in [0, 1), the Metropolis draws
+    step: float  # standard deviation of dh per component [force units]
+
+
+class MoveOutcome(NamedTuple):
+    """What a chunk of vertex moves did."""
+
+    n_accepted: int  # accepted moves
+    next_move: int  # first move not run (the chunk's length unless a cell overflowed)
+    delta_energy: float  # sum of c Delta E_i of the accepted moves (NaN: left an infinity)
+    status: int  # OK, or OVERFLOW: grow the cells and resume at ``next_move``
+
+
 @njit(cache=True)
-def vertex_moves(
-    t, geometry, store, reduced_inv, kargs, picks, normals, uniforms, step, factor, start
-):  # pragma: no cover
+def vertex_moves(t, geometry, store, reduced_inv, kargs, draws, factor, start):  # pragma: no cover
     """Run the vertex moves ``start, start+1, ...`` of a chunk (see module docstring).
 
-    ``picks`` (M,) vertex ids, ``normals`` (M, 2) standard normals, ``uniforms`` (M,)
-    in [0, 1). Returns (n_accepted, next_move, delta_energy, status): status OVERFLOW
-    means a cell was full; the caller grows the cells and resumes at ``next_move``.
-    ``delta_energy`` includes the factor c (NaN when an infinite energy was left).
+    ``t`` (N, 2) and ``store`` (a :class:`~forcespace.montecarlo.cells.CellStore`) are
+    updated in place; ``geometry`` is the grid's
+    :class:`~forcespace.montecarlo.cells.CellGeometry`, ``reduced_inv`` R^-1, ``kargs``
+    the potential's :class:`~forcespace.potential.table.TableArgs`, ``draws`` a
+    :class:`VertexDraws` and ``factor`` the pair-counting c. Returns a :class:`MoveOutcome`.
     """
-    n_a, n_b = geometry[1], geometry[2]
+    picks, normals, uniforms, step = draws
+    n_a, n_b = geometry.n_a, geometry.n_b
     cell_id, cell_t, cell_count, cell_of, slot_of = store
     cap = cell_id.shape[1]
     q00, q01, q10, q11 = reduced_inv[0, 0], reduced_inv[0, 1], reduced_inv[1, 0], reduced_inv[1, 1]
-    no_pairs = kargs[5] <= 0.0
+    no_pairs = kargs.cutoff2 <= 0.0
     n_acc = 0
     d_energy = 0.0
     for m in range(start, picks.shape[0]):
@@ -85,7 +104,7 @@ def vertex_moves(
         if c_new != c_old:
             k_new = cell_count[c_new]
             if k_new >= cap:
-                return n_acc, m, d_energy, OVERFLOW
+                return MoveOutcome(n_acc, m, d_energy, OVERFLOW)
             k_old = slot_of[i]
             last = cell_count[c_old] - 1
             j = cell_id[c_old, last]
@@ -105,7 +124,7 @@ def vertex_moves(
         t[i, 1] = t1
         n_acc += 1
         d_energy += de
-    return n_acc, picks.shape[0], d_energy, OK
+    return MoveOutcome(n_acc, picks.shape[0], d_energy, OK)
 
 
 def box_move_log_ratio(

@@ -61,6 +61,7 @@ from forcespace.errors import ParameterError
 from forcespace.geometry.box import lagrange_gauss_reduce
 from forcespace.montecarlo.box import box_area, box_derivative_map, mu_of_area, tiling_box
 from forcespace.montecarlo.cells import (
+    CellGeometry,
     CellGrid,
     build_grid,
     half_offsets,
@@ -68,7 +69,13 @@ from forcespace.montecarlo.cells import (
     regrow,
 )
 from forcespace.montecarlo.energy import grid_sums, pair_factor
-from forcespace.montecarlo.moves import OVERFLOW, box_move_log_ratio, tuned_step, vertex_moves
+from forcespace.montecarlo.moves import (
+    OVERFLOW,
+    VertexDraws,
+    box_move_log_ratio,
+    tuned_step,
+    vertex_moves,
+)
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback, report
@@ -350,16 +357,15 @@ def _moves(
 ) -> int:  # fmt: skip
     """The moves dh = step * normals of ``picks``; grows the cells on overflow and resumes."""
     kargs = potential.kernel_args()
+    draws = VertexDraws(picks, normals, uniforms, step)
     start, accepted = 0, 0
     while True:
         g = state.grid
-        n_acc, start, d_e, status = vertex_moves(
-            g.t, g.geometry(), g.store(), g.reduced_inv, kargs, picks, normals, uniforms,
-            step, factor, start,
-        )  # fmt: skip
-        accepted += n_acc
-        state.energy += d_e
-        if status != OVERFLOW:
+        out = vertex_moves(g.t, g.geometry(), g.store(), g.reduced_inv, kargs, draws, factor, start)
+        accepted += out.n_accepted
+        start = out.next_move
+        state.energy += out.delta_energy
+        if out.status != OVERFLOW:
             break
         state.grid = regrow(g)
     if not math.isfinite(state.energy):
@@ -445,7 +451,7 @@ def _grid_energy(grid: CellGrid, potential: EffectivePotential) -> float:
     """Total energy at c = 1, each pair once (half-shell offsets)."""
     if potential.cutoff <= 0 or grid.t.shape[0] == 0:
         return 0.0
-    geometry = (grid.reduced, grid.n_a, grid.n_b, half_offsets(grid.offsets))
+    geometry = CellGeometry(grid.reduced, grid.n_a, grid.n_b, half_offsets(grid.offsets))
     return float(pair_energy_sum(geometry, grid.store(), grid.t, potential.kernel_args()))
 
 

@@ -3,7 +3,7 @@
 * :func:`effective_potential` (``invert``): V = F_c (V2 + V_HC) from a g2 histogram;
 * :class:`EffectivePotential` (``model``): the tabulated potential, ``evaluate``,
   ``gradient``, ``kernel_args`` for the njit kernels of ``table``
-  (``pair_energy(dx, dy, *args)``, ``pair_energy_gradient``);
+  (``pair_energy(dx, dy, args)``, ``pair_energy_gradient``, ``args`` a ``TableArgs``);
 * analytic test potentials (``analytic``): zero, hard core, Gaussian, hard disk;
 """
 

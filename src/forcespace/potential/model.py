@@ -22,7 +22,7 @@ import numpy as np
 
 from forcespace.errors import ParameterError
 from forcespace.params import Params
-from forcespace.potential.table import evaluate_many, gradient_many
+from forcespace.potential.table import TableArgs, evaluate_many, gradient_many
 from forcespace.results import Provenance, Result
 
 
@@ -98,22 +98,9 @@ class EffectivePotential(Result):
         if rc > 0 and (lo_x > -rc or lo_y > -rc or hi_x <= rc or hi_y <= rc):
             raise ParameterError(f"table does not cover the cut-off disk of radius {rc}")
 
-    @property
-    def x_nodes(self) -> np.ndarray:
-        """The table's node abscissae (nx,)."""
-        return self.x0 + self.spacing_x * np.arange(self.table.shape[0])
-
-    @property
-    def y_nodes(self) -> np.ndarray:
-        """The table's node ordinates (ny,)."""
-        return self.y0 + self.spacing_y * np.arange(self.table.shape[1])
-
-    def kernel_args(self) -> tuple[Any, ...]:
-        """Arguments for the njit kernels ``pair_energy(dx, dy, *args)``.
-
-        ``(x0, y0, inv_dx, inv_dy, table, cutoff2, h_hc2, hc_amplitude, disk_d2)``.
-        """
-        return (
+    def kernel_args(self) -> TableArgs:
+        """The table as the njit kernels ``pair_energy(dx, dy, args)`` read it."""
+        return TableArgs(
             float(self.x0),
             float(self.y0),
             1.0 / self.spacing_x,

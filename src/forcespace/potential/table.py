@@ -16,22 +16,36 @@ interpolated. The gradient is the exact derivative of the interpolant (piecewise
 bilinear), so dU/dmu computed from it is the derivative of the very energy the Monte
 Carlo samples.
 
-Every kernel takes the table arguments as a flat tuple ``args`` produced by
-:meth:`forcespace.potential.invert.EffectivePotential.kernel_args`:
-
-    (x0, y0, inv_dx, inv_dy, table, cutoff2, h_hc2, hc_amplitude, disk_d2)
+Every kernel takes the table as one :class:`TableArgs` ``args``, produced by
+:meth:`forcespace.potential.model.EffectivePotential.kernel_args`.
 
 >>> import numpy as np
->>> table = np.zeros((3, 3))
->>> args = (-1.0, -1.0, 1.0, 1.0, table, 1.0, 0.0, 0.0, 0.0)
->>> float(pair_energy(0.5, 0.0, *args))
+>>> args = TableArgs(-1.0, -1.0, 1.0, 1.0, np.zeros((3, 3)), 1.0, 0.0, 0.0, 0.0)
+>>> float(pair_energy(0.5, 0.0, args))
 0.0
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
+
+
+class TableArgs(NamedTuple):
+    """The tabulated potential as the compiled kernels read it (lengths in force units)."""
+
+    x0: float  # first node along x
+    y0: float  # first node along y
+    inv_dx: float  # 1 / node spacing along x
+    inv_dy: float  # 1 / node spacing along y
+    table: np.ndarray  # (nx, ny) C-contiguous nodes of T
+    cutoff2: float  # r_c^2 (0: no pair interacts)
+    h_hc2: float  # h_HC^2 of the hard core
+    hc_amplitude: float  # c_HC (0: no hard core)
+    disk_d2: float  # d^2 of the optional hard disk (0: none)
+
 
 # exp(x) - 1 by its series below this x = h_HC^2/r^2 (error < x^5/120 < 1e-12 relative)
 _SERIES_LIMIT = 0.01
@@ -46,24 +60,13 @@ def _hard_core(r2: float, h_hc2: float) -> float:
 
 
 @njit(cache=True)
-def pair_energy(
-    dx: float,
-    dy: float,
-    x0: float,
-    y0: float,
-    inv_dx: float,
-    inv_dy: float,
-    table: np.ndarray,
-    cutoff2: float,
-    h_hc2: float,
-    hc_amplitude: float,
-    disk_d2: float,
-) -> float:
+def pair_energy(dx: float, dy: float, args: TableArgs) -> float:
     """V(dx, dy) of one pair (see the module docstring), 0 beyond the cut-off.
 
-    ``table`` is (nx, ny) C-contiguous and must cover the disk |h| < r_c with at
+    ``args.table`` is (nx, ny) C-contiguous and must cover the disk |h| < r_c with at
     least one node to spare on every side.
     """
+    x0, y0, inv_dx, inv_dy, table, cutoff2, h_hc2, hc_amplitude, disk_d2 = args
     r2 = dx * dx + dy * dy
     if r2 >= cutoff2:
         return 0.0
@@ -88,23 +91,12 @@ def pair_energy(
 
 
 @njit(cache=True)
-def pair_energy_gradient(
-    dx: float,
-    dy: float,
-    x0: float,
-    y0: float,
-    inv_dx: float,
-    inv_dy: float,
-    table: np.ndarray,
-    cutoff2: float,
-    h_hc2: float,
-    hc_amplitude: float,
-    disk_d2: float,
-) -> tuple[float, float]:
+def pair_energy_gradient(dx: float, dy: float, args: TableArgs) -> tuple[float, float]:
     """(dV/dx, dV/dy) of one pair: the exact gradient of :func:`pair_energy`.
 
     Zero beyond the cut-off and inside a hard disk (where V is infinite).
     """
+    x0, y0, inv_dx, inv_dy, table, cutoff2, h_hc2, hc_amplitude, disk_d2 = args
     r2 = dx * dx + dy * dy
     if r2 >= cutoff2 or r2 < disk_d2:
         return 0.0, 0.0
@@ -130,20 +122,20 @@ def pair_energy_gradient(
 
 
 @njit(cache=True)
-def evaluate_many(dh: np.ndarray, args: tuple) -> np.ndarray:
+def evaluate_many(dh: np.ndarray, args: TableArgs) -> np.ndarray:
     """V at each row of ``dh`` (M, 2) -> (M,)."""
     out = np.empty(dh.shape[0])
     for k in range(dh.shape[0]):
-        out[k] = pair_energy(dh[k, 0], dh[k, 1], *args)
+        out[k] = pair_energy(dh[k, 0], dh[k, 1], args)
     return out
 
 
 @njit(cache=True)
-def gradient_many(dh: np.ndarray, args: tuple) -> np.ndarray:
+def gradient_many(dh: np.ndarray, args: TableArgs) -> np.ndarray:
     """dV/dh at each row of ``dh`` (M, 2) -> (M, 2)."""
     out = np.empty((dh.shape[0], 2))
     for k in range(dh.shape[0]):
-        gx, gy = pair_energy_gradient(dh[k, 0], dh[k, 1], *args)
+        gx, gy = pair_energy_gradient(dh[k, 0], dh[k, 1], args)
         out[k, 0] = gx
         out[k, 1] = gy
     return out

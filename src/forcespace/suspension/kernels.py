@@ -1,53 +1,73 @@
-"""Compiled per-pair kernels of one time step: geometry, contact state, forces, RHS, stress.
-
-Pairs are the Verlet list (i < j, image shift n = (n1, n2)); the branch vector is
-r = x_j + n1 a1 + n2 a2 - x_i with the cell columns a1, a2. Forces are by i on j.
-See :mod:`forcespace.suspension.laws` for the equations and METHODS.md 2.2-2.8.
-"""
-
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from forcespace.suspension.laws import lubrication_form, normal_spring, repulsion_magnitude
+from forcespace.suspension.snapshot import ContactState
 
-# ContactState codes (forcespace.suspension.snapshot.ContactState)
-_NONE = 0
-_FRICTIONLESS = 1
-_STICKING = 2
-_SLIDING = 3
+
+class PairLaw(NamedTuple):
+    """The constants of the pair force laws, in code units (METHODS.md 2.3-2.6)."""
+
+    kn: float  # normal contact stiffness k_n [F0/a]
+    kt: float  # tangential contact stiffness k_t [F0/a]
+    mu_f: float  # Coulomb friction coefficient (0: frictionless contacts)
+    t_c: float  # contact relaxation time; normal dashpot 4 k_n t_c [1/gamma_dot0]
+    delta: float  # lubrication regularization delta in 1/(xi + delta)
+    gap_max: float  # lubrication range in reduced gap xi
+    debye: float  # Debye length of the repulsion [a]
+    tangential: bool  # tangential lubrication modes (False: squeeze mode only)
+
+
+class PairTerms(NamedTuple):
+    """Per-pair geometry, resistance form and position-dependent forces (E pairs)."""
+
+    normal: np.ndarray  # (E, 2) unit vector n = r/|r|
+    branch: np.ndarray  # (E, 2) branch vector r [a]
+    gap: np.ndarray  # (E,) reduced gap xi = 2 r/(a_i + a_j) - 2
+    active: np.ndarray  # (E,) bool: in contact or within the lubrication range
+    coef: np.ndarray  # (E, 6) dissipative form (X, A, B, C, c1, c2) of laws.lubrication_form
+    f_spring: np.ndarray  # (E, 2) contact spring force by i on j [F0]
+    f_rep: np.ndarray  # (E, 2) repulsive force by i on j [F0]
+    tq_spring: np.ndarray  # (E, 2) spring torques on (i, j) [F0 a]
+    xi_t: np.ndarray  # (E, 2) tangential stretch after the contact update [a]
+    contact_state: np.ndarray  # (E,) int8 ContactState after the contact update
+
+
+class PairForm(NamedTuple):
+    """What the resistive kernels read of a pair list: indices, images and the form."""
+
+    pair_i: np.ndarray  # (E,) int64
+    pair_j: np.ndarray  # (E,) int64
+    shift: np.ndarray  # (E, 2) int64 image shift (n1, n2)
+    normal: np.ndarray  # (E, 2) unit vector n
+    coef: np.ndarray  # (E, 6) (X, A, B, C, c1, c2)
+    active: np.ndarray  # (E,) bool
+
+
+class ResistiveForces(NamedTuple):
+    """Resistive (lubrication/dashpot) pair forces of a velocity field."""
+
+    force: np.ndarray  # (E, 2) by i on j [F0]
+    torque: np.ndarray  # (E, 2) on (i, j) [F0 a]
+    slip: np.ndarray  # (E,) slip velocity v_s [gamma_dot0 a]
 
 
 @njit(cache=True)
-def pair_terms(
-    pos,
-    radii,
-    pair_i,
-    pair_j,
-    shift,
-    cell,
-    xi_t,
-    state,
-    kn,
-    kt,
-    mu_f,
-    t_c,
-    delta,
-    gap_max,
-    debye,
-    tangential,
-):  # pragma: no cover - compiled
+def pair_terms(pos, radii, pair_i, pair_j, shift, cell, xi_t, law):  # pragma: no cover - compiled
     """Geometry, contact state machine and the position-dependent pair forces.
 
     Contact update (METHODS.md 2.5): a pair with h <= 0 is in contact; its
     tangential stretch xi_t is projected onto the current tangent plane and capped
     by the Coulomb law k_t abar |xi_t| <= mu_f F_n (sliding) ; a pair that opens
-    loses its stretch. Returns (normal (E,2), branch (E,2), gap xi (E,), active (E,),
-    coef (E,6), f_spring (E,2), f_rep (E,2), torque_spring (E,2), xi_t' (E,2), state' (E,)).
+    loses its stretch. ``law`` is a :class:`PairLaw`; returns :class:`PairTerms`.
     """
+    kn, kt, mu_f, t_c = law.kn, law.kt, law.mu_f, law.t_c
+    delta, gap_max, debye, tangential = law.delta, law.gap_max, law.debye, law.tangential
     e = pair_i.shape[0]
     normal = np.empty((e, 2))
     branch = np.empty((e, 2))
@@ -87,13 +107,13 @@ def pair_terms(
             u = 0.0
             if mu_f > 0.0:
                 u = xi_t[k, 0] * tx + xi_t[k, 1] * ty  # projection on the new tangent
-                st = _STICKING
+                st = ContactState.STICKING
                 if kt * abar * abs(u) > mu_f * fn:
                     u = math.copysign(mu_f * fn / (kt * abar), u)
-                    st = _SLIDING
+                    st = ContactState.SLIDING
                 st_new[k] = st
             else:
-                st_new[k] = _FRICTIONLESS
+                st_new[k] = ContactState.FRICTIONLESS
             xi_new[k, 0] = u * tx
             xi_new[k, 1] = u * ty
             ft = kt * abar * u  # tangential spring force on i along t
@@ -119,7 +139,7 @@ def pair_terms(
         coef[k, 3] = cc
         coef[k, 4] = c1
         coef[k, 5] = c2
-    return normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_new, st_new
+    return PairTerms(normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_new, st_new)
 
 
 @njit(cache=True)
@@ -132,11 +152,11 @@ def add_spring_stiffness(coef, state, radii, pair_i, pair_j, kn_dt, kt_dt):  # p
     """
     for k in range(coef.shape[0]):
         s = state[k]
-        if s == _NONE:
+        if s == ContactState.NONE:
             continue
         abar = 0.5 * (radii[pair_i[k]] + radii[pair_j[k]])
         coef[k, 0] += kn_dt * abar
-        if s == _STICKING:
+        if s == ContactState.STICKING:
             coef[k, 1] += kt_dt * abar
 
 
@@ -156,12 +176,13 @@ def _pair_modes(k, u, pair_i, pair_j, shift, normal, coef, dvx):  # pragma: no c
 
 
 @njit(cache=True)
-def resistive_forces(u, rate, ly, pair_i, pair_j, shift, normal, coef, active):  # pragma: no cover
-    """Lubrication/dashpot forces by i on j (E, 2), torques (E, 2) on (i, j), slip v_s (E,).
+def resistive_forces(u, rate, ly, form):  # pragma: no cover - compiled
+    """:class:`ResistiveForces` of the :class:`PairForm` ``form`` for velocities u (3N,).
 
-    u is the (3N,) velocity vector; the image of j across n2 cells moves with
-    (n2 rate L_y, 0) relative to j (Lees-Edwards).
+    Forces by i on j (E, 2), torques (E, 2) on (i, j), slip v_s (E,); the image of j
+    across n2 cells moves with (n2 rate L_y, 0) relative to j (Lees-Edwards).
     """
+    pair_i, pair_j, shift, normal, coef, active = form
     e = pair_i.shape[0]
     force = np.zeros((e, 2))
     torque = np.zeros((e, 2))
@@ -188,7 +209,7 @@ def resistive_forces(u, rate, ly, pair_i, pair_j, shift, normal, coef, active): 
         torque[k, 0] = c1 * ft + rot
         torque[k, 1] = c2 * ft - rot
         slip[k] = vs
-    return force, torque, slip
+    return ResistiveForces(force, torque, slip)
 
 
 @njit(cache=True)
@@ -225,8 +246,10 @@ def virial(branch, force, area):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def affine_rhs(pos, radii, ly, pair_i, pair_j, shift, normal, coef, active):  # pragma: no cover
+def affine_rhs(pos, radii, ly, form):  # pragma: no cover - compiled
     """b_H (3N,): R_Stokes U_inf-hat plus the pair forces of the LE image motion, at unit rate.
+
+    ``form`` is the :class:`PairForm` of the pair list.
 
     U_inf-hat(x) = (y, 0), Omega_inf-hat = -1/2 (METHODS.md 2.2, 2.8).
     """
@@ -237,23 +260,6 @@ def affine_rhs(pos, radii, ly, pair_i, pair_j, shift, normal, coef, active):  # 
         b[3 * p] = a * pos[p, 1]
         b[3 * p + 2] = -(2.0 / 3.0) * a * a * a
     zero = np.zeros(3 * n)
-    f, t, _ = resistive_forces(zero, 1.0, ly, pair_i, pair_j, shift, normal, coef, active)
-    b += gather(n, pair_i, pair_j, f, t)
+    res = resistive_forces(zero, 1.0, ly, form)
+    b += gather(n, form.pair_i, form.pair_j, res.force, res.torque)
     return b
-
-
-@njit(cache=True)
-def contact_counts(state):  # pragma: no cover - compiled
-    """(contacts, frictional = sticking + sliding, sliding) from pair states."""
-    nc = 0
-    nf = 0
-    ns = 0
-    for k in range(state.shape[0]):
-        s = state[k]
-        if s != _NONE:
-            nc += 1
-        if s == _STICKING or s == _SLIDING:
-            nf += 1
-        if s == _SLIDING:
-            ns += 1
-    return nc, nf, ns

@@ -173,13 +173,15 @@ def _build_pattern(n, pair_i, pair_j):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def assemble(
-    radii, pair_i, pair_j, pair_normal, coef, active, diag_slot, pair_slot, nnz
-):  # pragma: no cover - compiled
-    """Data array of the lower-CSC R for pair normals (E, 2) and coefficients (E, 6).
+def assemble(radii, form, diag_slot, pair_slot, nnz):  # pragma: no cover - compiled
+    """Data array of the lower-CSC R of the pair list ``form``, with the pattern's slots.
 
-    ``coef[e] = (X, A, B, C, c1, c2)``; entries of inactive pairs stay zero.
+    ``form`` is a :class:`~forcespace.suspension.kernels.PairForm`: pair normals (E, 2)
+    and coefficients ``coef[e] = (X, A, B, C, c1, c2)``; inactive pairs add nothing.
     """
+    pair_i, pair_j, pair_normal, coef, active = (
+        form.pair_i, form.pair_j, form.normal, form.coef, form.active,
+    )  # fmt: skip
     data = np.zeros(nnz)
     n = radii.shape[0]
     for p in range(n):

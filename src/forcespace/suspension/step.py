@@ -46,8 +46,10 @@ from forcespace.errors import ConvergenceError, ParameterError
 from forcespace.geometry.lees_edwards import advance_offset, remap_image_shifts, sheared_box_cell
 from forcespace.geometry.neighbors import neighbor_pairs
 from forcespace.suspension import kernels
+from forcespace.suspension.kernels import PairForm, PairLaw, PairTerms
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.resistance import CholeskySolver, Pattern, assemble
+from forcespace.suspension.snapshot import ContactState
 from forcespace.units import SIGMA0
 
 
@@ -88,6 +90,13 @@ class Model:
             skin=p.skin,
             implicit_springs=p.springs == "implicit",
         )
+
+    def pair_law(self) -> PairLaw:
+        """The force-law constants the compiled kernels read."""
+        return PairLaw(
+            self.kn, self.kt, self.mu_f, self.t_c, self.delta, self.gap_max, self.debye,
+            self.tangential,
+        )  # fmt: skip
 
     def list_cutoff(self, a_max: float) -> float:
         """Verlet-list cutoff: the largest interaction range (1 + gap_max/2)(2 a_max) + skin."""
@@ -195,18 +204,15 @@ def initial_state(
     )
 
 
-def pair_terms(state: State, model: Model) -> tuple:
+def pair_terms(state: State, model: Model) -> PairTerms:
     """Per-pair geometry, resistance coefficients and spring/repulsion forces of ``state``.
 
     The one call of :func:`forcespace.suspension.kernels.pair_terms` with the model's
-    constants; returns its tuple (normal, branch, gap, active, coef, f_spring, f_rep,
-    tq_spring, xi_t, contact_state).
+    :class:`~forcespace.suspension.kernels.PairLaw`.
     """
-    m = model
     return kernels.pair_terms(
         state.positions, state.radii, state.pair_i, state.pair_j, state.shift,
-        state.cell_matrix, state.xi_t, state.contact_state, m.kn, m.kt, m.mu_f, m.t_c,
-        m.delta, m.gap_max, m.debye, m.tangential,
+        state.cell_matrix, state.xi_t, model.pair_law(),
     )  # fmt: skip
 
 
@@ -235,46 +241,26 @@ class Engine:
         lx, ly = state.box
         area = lx * ly
         n = state.radii.shape[0]
-        (normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_t, cstate) = pair_terms(
-            state, m
-        )
+        terms = pair_terms(state, m)
+        normal, branch, coef, active = terms.normal, terms.branch, terms.coef, terms.active
+        f_spring, f_rep, cstate = terms.f_spring, terms.f_rep, terms.contact_state
         dt_s = state.dt_last if m.implicit_springs else 0.0
         if dt_s > 0.0:
             kernels.add_spring_stiffness(
                 coef, cstate, state.radii, state.pair_i, state.pair_j, m.kn * dt_s, m.kt * dt_s
             )
-        data = assemble(
-            state.radii,
-            state.pair_i,
-            state.pair_j,
-            normal,
-            coef,
-            active,
-            pat.diag_slot,
-            pat.pair_slot,
-            pat.nnz,
-        )
+        form = PairForm(state.pair_i, state.pair_j, state.shift, normal, coef, active)
+        data = assemble(state.radii, form, pat.diag_slot, pat.pair_slot, pat.nnz)
         solver.factor(data)
         self.last_data = data  # for benchmarks and checks
-        b_h = kernels.affine_rhs(
-            state.positions,
-            state.radii,
-            ly,
-            state.pair_i,
-            state.pair_j,
-            state.shift,
-            normal,
-            coef,
-            active,
-        )
-        f_rc = kernels.gather(n, state.pair_i, state.pair_j, f_spring + f_rep, tq_spring)
+        b_h = kernels.affine_rhs(state.positions, state.radii, ly, form)
+        f_rc = kernels.gather(n, state.pair_i, state.pair_j, f_spring + f_rep, terms.tq_spring)
         rhs = np.column_stack((b_h, f_rc))
         sol = solver.solve(rhs)
         u_h = np.ascontiguousarray(sol[:, 0])
         u_rc = np.ascontiguousarray(sol[:, 1])
-        args = (state.pair_i, state.pair_j, state.shift, normal, coef, active)
-        fh, _, _ = kernels.resistive_forces(u_h, 1.0, ly, *args)
-        frc, _, _ = kernels.resistive_forces(u_rc, 0.0, ly, *args)
+        fh = kernels.resistive_forces(u_h, 1.0, ly, form).force
+        frc = kernels.resistive_forces(u_rc, 0.0, ly, form).force
         solvent = 1.0 / (6.0 * math.pi)  # 2 eta0 E_xy at unit rate, F0/a^2
         s_h = kernels.virial(branch, fh, area)
         s_h[1] += solvent
@@ -289,8 +275,9 @@ class Engine:
                 raise ConvergenceError(f"rate-proportional shear stress {s_h[1]} is not positive")
             rate = (m.sigma_code - s_rc_total[1]) / s_h[1]
         u = rate * u_h + u_rc
-        f_res, _, slip = kernels.resistive_forces(u, rate, ly, *args)
-        contact = cstate != 0
+        res = kernels.resistive_forces(u, rate, ly, form)
+        f_res, slip = res.force, res.slip
+        contact = cstate != ContactState.NONE
         f_dash = np.where(contact[:, None], f_res, 0.0)
         f_lub = np.where(contact[:, None], 0.0, f_res)
         s_res = rate * (s_h - np.array([0.0, solvent, 0.0])) + s_rc
@@ -316,7 +303,7 @@ class Engine:
         overlap = 0.0
         if contact.any():  # h = xi (a_i + a_j)/2
             h = (
-                gap[contact]
+                terms.gap[contact]
                 * 0.5
                 * (state.radii[state.pair_i[contact]] + state.radii[state.pair_j[contact]])
             )
@@ -328,9 +315,9 @@ class Engine:
             dt_accuracy=float(dt_accuracy),
             normal=normal,
             branch=branch,
-            gap=gap,
+            gap=terms.gap,
             active=active,
-            xi_t=xi_t,
+            xi_t=terms.xi_t,
             contact_state=cstate,
             slip=slip,
             f_spring=f_spring,
@@ -374,7 +361,7 @@ def _displace(
     """
     pos = state.positions + velocity * dt
     disp_na = state.disp_na + na * dt
-    contact = (base.contact_state != 0)[:, None]
+    contact = (base.contact_state != ContactState.NONE)[:, None]
     xi_t = np.where(contact, base.xi_t + slip_vector * dt, 0.0)
     lx, ly = state.box
     offset, wraps = advance_offset(state.le_offset, rate, ly, dt, lx)
@@ -443,7 +430,7 @@ def rebuild(state: State, model: Model) -> State:
     pos, pi, pj, sh = build_pairs(state.positions, state.radii, state.box, state.le_offset, model)
     xi_t = np.zeros((pi.shape[0], 2))
     cstate = np.zeros(pi.shape[0], dtype=np.int8)
-    old = np.flatnonzero(state.contact_state != 0)
+    old = np.flatnonzero(state.contact_state != ContactState.NONE)
     if old.size:
         oi, oj = state.pair_i[old], state.pair_j[old]
         osh = state.shift[old] + wrap[oj] - wrap[oi]
