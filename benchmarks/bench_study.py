@@ -70,7 +70,7 @@ def main() -> None:
     sigmas = [float(s) for s in np.geomspace(1.0, 100.0, N_POINTS)]
     study = study_from_mapping(
         {"name": "bench", "seed": 1, "grid": {"phi": [0.78], "sigma": sigmas}},
-        registry={"bench": f"{__name__}:BenchParams"},
+        registry={"bench": BenchParams},
     )
     n_tasks = 2 * N_POINTS
     with tempfile.TemporaryDirectory() as tmp:

@@ -7,15 +7,14 @@ import pkgutil
 import shutil
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import pytest
 
 import forcespace.commands
 from forcespace import __version__
-from forcespace.cli import build_parser, discover_commands, main
-from forcespace.commands import run as run_command
+from forcespace.cli import Command, all_commands, build_parser, main
+from forcespace.errors import ParameterError
 
 ROOT = Path(__file__).resolve().parent.parent
 COMMAND_MODULES = sorted(
@@ -56,74 +55,47 @@ def test_no_command_is_a_usage_error(capsys) -> None:
     assert "usage: forcespace" in capsys.readouterr().err
 
 
-@pytest.fixture
-def fake_commands(tmp_path, monkeypatch) -> str:
-    """A command package with a good, a failing and a broken module."""
-    pkg = tmp_path / "fake_fs_commands"
-    pkg.mkdir()
-    (pkg / "__init__.py").write_text("")
-    (pkg / "good.py").write_text(
-        textwrap.dedent(
-            """
-            from forcespace.errors import ParameterError
-            NAME = "good"
-            HELP = "a command that works"
-            def add_arguments(parser):
-                parser.add_argument("--fail", action="store_true")
-            def run(args):
-                if args.fail:
-                    raise ParameterError("phi=1.2 must lie in (0, 0.9)\\n  (second line)")
-                print("good ran")
-                return 0
-            """
-        )
-    )
-    (pkg / "broken_cmd.py").write_text("import forcespace.no_such_module\n")
-    (pkg / "incomplete.py").write_text("NAME = 'incomplete'\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    return "fake_fs_commands"
+def test_all_commands_lists_every_command_module() -> None:
+    names = {importlib.import_module(f"forcespace.commands.{m}").NAME for m in COMMAND_MODULES}
+    assert [c.name for c in all_commands()] == sorted(names)
 
 
-def test_broken_module_does_not_break_the_cli(fake_commands, capsys) -> None:
-    commands = {c.name: c for c in discover_commands(fake_commands)}
-    assert set(commands) == {"good", "broken-cmd", "incomplete"}
-    assert "No module named 'forcespace.no_such_module'" in commands["broken-cmd"].error
-    assert "does not define HELP, add_arguments, run" in commands["incomplete"].error
-    assert main(["good"], package=fake_commands) == 0
+def _good(args) -> int:
+    if args.fail:
+        raise ParameterError("phi=1.2 must lie in (0, 0.9)\n  (second line)")
+    print("good ran")
+    return 0
+
+
+GOOD = Command(
+    "good", "a command that works", lambda p: p.add_argument("--fail", action="store_true"), _good
+)
+
+
+def test_forcespace_error_is_one_line_and_exit_2(capsys) -> None:
+    assert main(["good"], commands=(GOOD,)) == 0
     assert capsys.readouterr().out.strip() == "good ran"
-    assert main(["broken-cmd", "x", "--y"], package=fake_commands) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("forcespace: error: command 'broken-cmd' is unavailable")
-    assert "No module named" in err
-    help_text = build_parser(discover_commands(fake_commands)).format_help()
-    assert "unavailable" in help_text
-
-
-def test_forcespace_error_is_one_line_and_exit_2(fake_commands, capsys) -> None:
-    assert main(["good", "--fail"], package=fake_commands) == 2
+    assert main(["good", "--fail"], commands=(GOOD,)) == 2
     captured = capsys.readouterr()
     assert captured.out == ""
     assert captured.err == "forcespace: error: phi=1.2 must lie in (0, 0.9) (second line)\n"
-
-
-def test_run_without_pipeline_is_a_clear_error(tmp_path, monkeypatch, capsys) -> None:
-    monkeypatch.setattr(run_command, "PIPELINE_MODULE", "forcespace.study.no_pipeline_here")
-    assert main(["run", str(tmp_path / "s.toml")]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1
-    assert "the full pipeline is not defined yet" in err
+    assert "a command that works" in build_parser((GOOD,)).format_help()
 
 
 @pytest.fixture
-def toy_pipeline(monkeypatch) -> None:
+def toy_pipeline(monkeypatch):
+    """``main`` with ``forcespace run`` bound to the toy stages of tests/study."""
     monkeypatch.syspath_prepend(str(ROOT / "tests" / "study"))
-    monkeypatch.setattr(run_command, "PIPELINE_MODULE", "toy_study_stages")
+    from toy_study_stages import toy_cli
+
+    return toy_cli()
 
 
 def test_run_toy_study(tmp_path, toy_pipeline, capsys) -> None:
     study = tmp_path / "toy.toml"
     study.write_text("seed = 3\n[grid]\nphi = [0.5, 0.6]\nsigma = [1]\n[sample]\nn = 4\n")
     args = ["run", str(study), "--root", str(tmp_path / "out"), "--scheduler", "serial"]
+    main = toy_pipeline
     assert main([*args, "--no-progress"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("toy: 5 tasks computed, 0 already done (serial)")
@@ -150,9 +122,9 @@ def test_run_toy_study(tmp_path, toy_pipeline, capsys) -> None:
 def test_run_with_a_failing_point_finishes_the_rest_and_exits_1(
     tmp_path, toy_pipeline, monkeypatch, capsys
 ) -> None:
-    import toy_study_stages
+    from toy_study_stages import JAMMING_STAGES, toy_cli
 
-    monkeypatch.setattr(toy_study_stages, "PIPELINE", toy_study_stages.JAMMING_STAGES)
+    main = toy_cli(JAMMING_STAGES)
     study = tmp_path / "toy.toml"
     study.write_text("seed = 3\n[grid]\nphi = [0.5]\nsigma = [1, 10]\n[sample]\nn = 4\n")
     args = ["run", str(study), "--root", str(tmp_path / "out"), "--scheduler", "serial"]
@@ -172,6 +144,7 @@ def test_run_with_a_failing_point_finishes_the_rest_and_exits_1(
 def test_run_bad_study_is_one_line(tmp_path, toy_pipeline, capsys) -> None:
     study = tmp_path / "bad.toml"
     study.write_text("[grid]\nphi = [0.5]\nsigma = [1]\n[sample]\nn = -2\n")
+    main = toy_pipeline
     assert main(["run", str(study), "--root", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1

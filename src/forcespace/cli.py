@@ -1,11 +1,12 @@
 """The ``forcespace`` command line: ``forcespace --version`` and one subcommand per module.
 
-Subcommands are the modules of :mod:`forcespace.commands`, discovered with
-:mod:`pkgutil`; each defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
-``run(args) -> int`` (docs/contracts.md). A module that fails to import does not
-break the CLI: its subcommand is listed as unavailable and, when invoked, reports
-the import error. Every :class:`~forcespace.errors.ForcespaceError` becomes one
-line on stderr, ``forcespace: error: ...``, and exit status 2.
+The subcommands are listed by name in :func:`all_commands`, one module of
+:mod:`forcespace.commands` each; a module defines ``NAME``, ``HELP``,
+``add_arguments(parser)`` and ``run(args) -> int`` (docs/contracts.md). A module that
+fails to import fails the CLI with its own traceback: a broken command is a bug to
+see, not a command to hide.
+Every :class:`~forcespace.errors.ForcespaceError` becomes one line on stderr,
+``forcespace: error: ...``, and exit status 2.
 
 Every task is single-threaded by design (one core per task; core-hours are summed
 task times), so the console script sets the BLAS thread pools to one thread unless
@@ -18,11 +19,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib
 import os
-import pkgutil
 import sys
-import traceback
 from collections.abc import Callable, Sequence
 from types import ModuleType
 
@@ -31,91 +29,74 @@ from forcespace.errors import ForcespaceError
 
 PROG = "forcespace"
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
-_REQUIRED = ("NAME", "HELP", "add_arguments", "run")
 
 
 @dataclasses.dataclass(frozen=True)
 class Command:
-    """One discovered subcommand: its module, or why it is unavailable."""
+    """One subcommand: its name, help line, arguments and handler."""
 
     name: str
-    module_name: str
-    module: ModuleType | None
-    error: str = ""
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+    @classmethod
+    def of(cls, module: ModuleType) -> Command:
+        """The command a :mod:`forcespace.commands` module defines."""
+        return cls(str(module.NAME), str(module.HELP), module.add_arguments, module.run)
 
 
-def discover_commands(package: str = "forcespace.commands") -> tuple[Command, ...]:
-    """Import every module of ``package`` (sorted by name), recording failures."""
-    pkg = importlib.import_module(package)
-    commands = []
-    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module_name = f"{package}.{info.name}"
-        fallback = info.name.replace("_", "-")
-        try:
-            module = importlib.import_module(module_name)
-        except Exception as exc:  # a broken module must not break the whole CLI
-            line = traceback.format_exception_only(type(exc), exc)[-1].strip()
-            commands.append(Command(fallback, module_name, None, line))
-            continue
-        missing = [attr for attr in _REQUIRED if not hasattr(module, attr)]
-        if missing:
-            error = f"{module_name} does not define {', '.join(missing)}"
-            commands.append(Command(fallback, module_name, None, error))
-            continue
-        commands.append(Command(str(module.NAME), module_name, module))
-    return tuple(commands)
+def all_commands() -> tuple[Command, ...]:
+    """Every subcommand, in the order ``forcespace --help`` lists them.
 
+    Imported here, not at module level, so that :func:`main` sets the BLAS thread
+    variables before the commands import NumPy.
+    """
+    from forcespace.commands import (
+        correlate,
+        demo,
+        estimate,
+        freeenergy,
+        mc,
+        potential,
+        report,
+        rheology,
+        run,
+        simulate,
+        tile,
+    )
 
-def _unavailable(command: Command) -> Callable[[argparse.Namespace], int]:
-    def run(args: argparse.Namespace) -> int:
-        raise ForcespaceError(
-            f"command {command.name!r} is unavailable: {command.module_name} "
-            f"failed to load ({command.error})"
-        )
-
-    return run
+    modules = (
+        correlate, demo, estimate, freeenergy, mc, potential, report, rheology, run, simulate,
+        tile,
+    )  # fmt: skip
+    return tuple(Command.of(module) for module in modules)
 
 
 def build_parser(commands: Sequence[Command] | None = None) -> argparse.ArgumentParser:
-    """The argument parser with one subparser per discovered command."""
-    commands = discover_commands() if commands is None else commands
+    """The argument parser with one subparser per command (default: :func:`all_commands`)."""
+    commands = all_commands() if commands is None else commands
     parser = argparse.ArgumentParser(
         prog=PROG,
         description="Force-space statistical theory of shear thickening in dense suspensions.",
     )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    seen: set[str] = set()
     for command in commands:
-        if command.name in seen:
-            continue
-        seen.add(command.name)
-        if command.module is None:
-            child = sub.add_parser(
-                command.name,
-                help=f"(unavailable: {command.error})",
-                description=f"unavailable: {command.error}",
-            )
-            child.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
-            child.set_defaults(_run=_unavailable(command))
-            continue
-        module = command.module
-        child = sub.add_parser(command.name, help=module.HELP, description=module.HELP)
-        module.add_arguments(child)
-        child.set_defaults(_run=module.run)
+        child = sub.add_parser(command.name, help=command.help, description=command.help)
+        command.add_arguments(child)
+        child.set_defaults(_run=command.run)
     return parser
 
 
-def main(argv: Sequence[str] | None = None, *, package: str = "forcespace.commands") -> int:
+def main(argv: Sequence[str] | None = None, *, commands: Sequence[Command] | None = None) -> int:
     """Entry point of the ``forcespace`` console script; returns the exit status.
 
-    ``package`` is where subcommands are discovered (tests point it elsewhere).
+    ``commands`` defaults to :func:`all_commands` (tests pass their own).
     """
     for name in BLAS_THREAD_VARIABLES:  # before the commands import numpy (module docstring)
         os.environ.setdefault(name, "1")
-    parser = build_parser(discover_commands(package))
+    parser = build_parser(commands)
     args = parser.parse_args(argv)
     try:
         status = args._run(args)

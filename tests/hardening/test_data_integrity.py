@@ -545,7 +545,7 @@ def test_two_runs_into_one_root_compute_each_task_once(tmp_path) -> None:
     stages = (Stage("count", "count", (), "point", compute_counted),)
     study = study_from_mapping(
         {"name": "count", "seed": 1, "grid": {"points": [[0.5, 1], [0.6, 1], [0.7, 1]]}},
-        registry={"count": f"{__name__}:_Counted"},
+        registry={"count": _Counted},
     )
     root = tmp_path / "root"
     errors: list[BaseException] = []

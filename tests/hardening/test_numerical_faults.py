@@ -234,7 +234,7 @@ def _study():
         "grid": {"points": [[0.5, 1], [0.5, 10], [0.6, 1]]},
         "toy": {},
     }
-    return study_from_mapping(data, registry={"toy": f"{__name__}:ToyParams"})
+    return study_from_mapping(data, registry={"toy": ToyParams})
 
 
 @pytest.mark.parametrize("scheduler", ["serial", "local"])

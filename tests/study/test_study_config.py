@@ -6,7 +6,9 @@ import pytest
 from toy_study_stages import TOY_REGISTRY, SummaryParams, ToyParams
 
 from forcespace.errors import DataFormatError, ParameterError
-from forcespace.study.config import STAGE_PARAMS, StatePoint, load_study, study_from_mapping
+from forcespace.params import Params
+from forcespace.study.config import StatePoint, load_study, study_from_mapping
+from forcespace.study.runner import Stage, study_tables
 
 
 def _study(text: str, tmp_path, name: str = "s.toml"):
@@ -88,29 +90,26 @@ def test_malformed_and_missing_files(tmp_path) -> None:
         load_study(tmp_path / "nope.toml", registry=TOY_REGISTRY)
 
 
-def test_unavailable_stage_class_is_deferred() -> None:
-    registry = {**TOY_REGISTRY, "later": "forcespace.not_written_yet:LaterParams"}
-    study = study_from_mapping({"grid": {"phi": [0.5], "sigma": [1]}}, registry=registry)
-    assert "later" in study.missing
-    with pytest.raises(ParameterError, match=r"\[later\]: its parameter class is unavailable"):
-        study.params_for("later", study.grid[0])
-    # ...but a table for it in the file is an error at once
-    with pytest.raises(ParameterError, match=r"\[later\]: cannot use"):
-        study_from_mapping(
-            {"grid": {"phi": [0.5], "sigma": [1]}, "later": {"x": 1}}, registry=registry
-        )
+def test_pipeline_tables_come_from_its_stages() -> None:
+    from forcespace.study.pipeline import PIPELINE, REGISTRY
+
+    assert set(REGISTRY) == {s.params_key for s in PIPELINE}
+    for stage in PIPELINE:
+        assert REGISTRY[stage.params_key] is stage.params
+        assert issubclass(stage.params, Params)
 
 
-def test_real_registry_is_dotted_paths() -> None:
-    assert set(STAGE_PARAMS) == {
-        "simulate",
-        "tile",
-        "correlate",
-        "potential",
-        "mc",
-        "freeenergy",
-        "rheology",
-    }
-    for path in STAGE_PARAMS.values():
-        module, _, cls = path.partition(":")
-        assert module.startswith("forcespace.") and cls.endswith("Params")
+def test_load_study_defaults_to_the_pipelines_tables() -> None:
+    study = study_from_mapping({"grid": {"phi": [0.5], "sigma": [1]}, "calibrate": {}})
+    assert {"calibrate", "refine", "paper_route", "summarize"} <= set(study.params)
+
+
+def test_one_table_one_class() -> None:
+    stages = (
+        Stage("a", "shared", (), "point", lambda ctx: None, params=ToyParams),
+        Stage("b", "shared", (), "point", lambda ctx: None, params=SummaryParams),
+    )
+    with pytest.raises(ParameterError, match=r"table \[shared\] is declared as ToyParams"):
+        study_tables(stages)
+    with pytest.raises(ParameterError, match="must be a Params subclass"):
+        Stage("c", "c", (), "point", lambda ctx: None, params=dict)  # type: ignore[arg-type]

@@ -8,15 +8,17 @@ which does not enter any key) and ``summary`` (study-wide, reads every ``square`
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 import time
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from forcespace.params import Params, require_range
 from forcespace.progress import report
 from forcespace.results import Provenance, Result
-from forcespace.study.runner import Stage, TaskContext
+from forcespace.study.runner import Stage, TaskContext, study_tables
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,30 +106,37 @@ def compute_all_means(ctx: TaskContext) -> ToySummary:
     return ToySummary(means=np.array([np.mean(s.values) for s in ctx.upstream["sample"]]))
 
 
-TOY_REGISTRY = {
-    "sample": "toy_study_stages:ToyParams",
-    "summary": "toy_study_stages:SummaryParams",
-}
-
 TOY_STAGES = (
-    Stage("sample", "sample", (), "point", compute_sample),
+    Stage("sample", "sample", (), "point", compute_sample, params=ToyParams),
     Stage("square", "sample", ("sample",), "point", compute_square),
-    Stage("summary", "summary", ("square",), "study", compute_summary),
+    Stage("summary", "summary", ("square",), "study", compute_summary, params=SummaryParams),
 )
+
+TOY_REGISTRY = study_tables(TOY_STAGES)
 
 # the same graph with a sample stage that fails at sigma = 10
 JAMMING_STAGES = (
-    Stage("sample", "sample", (), "point", compute_sample_unless_sigma10),
+    Stage("sample", "sample", (), "point", compute_sample_unless_sigma10, params=ToyParams),
     *TOY_STAGES[1:],
 )
 
 REPLICA_STAGES = (
-    Stage("sample", "sample", (), "replica", compute_sample),
+    Stage("sample", "sample", (), "replica", compute_sample, params=ToyParams),
     Stage("pool", "sample", ("sample",), "point", compute_pool),
-    Stage("summary", "summary", ("pool",), "study", compute_summary),
+    Stage("summary", "summary", ("pool",), "study", compute_summary, params=SummaryParams),
     Stage("every", "summary", ("sample",), "study", compute_all_means),
 )
 
-# what `forcespace run` expects of a pipeline module (forcespace.study.pipeline)
-PIPELINE = TOY_STAGES
-REGISTRY = TOY_REGISTRY
+
+def toy_cli(stages: Sequence[Stage] = TOY_STAGES) -> Callable[[Sequence[str]], int]:
+    """``forcespace.cli.main`` with ``forcespace run`` bound to ``stages``, not the paper's."""
+    from forcespace.cli import all_commands, main
+    from forcespace.commands.run import run_stages
+
+    commands = tuple(
+        dataclasses.replace(c, run=functools.partial(run_stages, pipeline=stages))
+        if c.name == "run"
+        else c
+        for c in all_commands()
+    )
+    return functools.partial(main, commands=commands)

@@ -1,8 +1,9 @@
 """``forcespace run STUDY.toml``: run the whole pipeline over a study's grid.
 
 A thin layer over :func:`forcespace.study.runner.run_study`: it loads the study,
-takes the pipeline from ``forcespace.study.pipeline.PIPELINE`` (a tuple of
-:class:`~forcespace.study.runner.Stage`), runs every task that is not yet done
+runs the paper's pipeline :data:`forcespace.study.pipeline.PIPELINE` (a tuple of
+:class:`~forcespace.study.runner.Stage`; :func:`run_stages` runs any other, e.g. a
+test's toy pipeline), runs every task that is not yet done
 under ``--root`` and prints a one-line summary. ``--dry-run`` lists the tasks
 and whether each is done; ``--status`` prints the stages x state points table of
 what is done (also while the study runs elsewhere) and the task time recorded so far
@@ -13,11 +14,10 @@ point ``I`` (one SLURM array job per point, docs/cluster.md).
 from __future__ import annotations
 
 import argparse
-import importlib
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from forcespace.commands._config import (
     BAR_FORMAT,
@@ -26,13 +26,13 @@ from forcespace.commands._config import (
     keep_study_file,
     starting_line,
 )
-from forcespace.errors import ForcespaceError, ParameterError
+from forcespace.errors import ParameterError
+
+if TYPE_CHECKING:
+    from forcespace.study.runner import Stage
 
 NAME = "run"
 HELP = "run a study (every stage at every state point), skipping finished tasks"
-
-DEFAULT_PIPELINE_MODULE = "forcespace.study.pipeline"
-PIPELINE_MODULE = DEFAULT_PIPELINE_MODULE
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -92,25 +92,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="do not build <root>/report/index.html at the end of a full run",
     )
-
-
-def load_pipeline() -> tuple[Sequence[Any], Mapping[str, str] | None]:
-    """``(PIPELINE, REGISTRY or None)`` from :data:`PIPELINE_MODULE`, or a clear error."""
-    try:
-        module = importlib.import_module(PIPELINE_MODULE)
-    except ModuleNotFoundError as exc:
-        if exc.name == PIPELINE_MODULE:
-            raise ForcespaceError(
-                f"the full pipeline is not defined yet ({PIPELINE_MODULE} is missing); "
-                "run the stage subcommands instead"
-            ) from exc
-        raise ForcespaceError(f"{PIPELINE_MODULE} cannot be imported: {exc}") from exc
-    except ImportError as exc:
-        raise ForcespaceError(f"{PIPELINE_MODULE} cannot be imported: {exc}") from exc
-    pipeline = getattr(module, "PIPELINE", None)
-    if not pipeline:
-        raise ForcespaceError(f"{PIPELINE_MODULE} defines no PIPELINE (a tuple of Stage)")
-    return tuple(pipeline), getattr(module, "REGISTRY", None)
 
 
 def study_file(name: Path) -> Path:
@@ -184,23 +165,35 @@ def _warn(line: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Load the study and the pipeline, run, print one summary line."""
+    """Run the paper's pipeline over the study (:func:`run_stages`)."""
+    from forcespace.study.pipeline import PIPELINE
+
+    return run_stages(args, PIPELINE, paper=True)
+
+
+def run_stages(args: argparse.Namespace, pipeline: Sequence[Stage], *, paper: bool = False) -> int:
+    """Load the study, run ``pipeline`` over it, print one summary line.
+
+    The study's tables are the stages' (:func:`forcespace.study.runner.study_tables`).
+    ``paper`` says that ``pipeline`` is the paper's: a full run then keeps the study
+    file in the root and builds the report, and tasks are ordered by the paper's cost
+    model (:func:`forcespace.estimate.point_priorities`).
+    """
     from forcespace.io.hdf5 import is_complete
     from forcespace.progress import tqdm_progress
     from forcespace.study.config import load_study
-    from forcespace.study.runner import StudyIncomplete, plan_study, run_study
+    from forcespace.study.runner import StudyIncomplete, plan_study, run_study, study_tables
 
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers={args.workers} must be at least 1")
-    pipeline, registry = load_pipeline()
     args.study = study_file(args.study)
-    study = load_study(args.study, registry=registry)
+    study = load_study(args.study, registry=study_tables(pipeline))
     root = args.root if args.root is not None else default_root(args.study, study.name)
     if root.exists() and not root.is_dir():
         raise ParameterError(f"{root}: --root is a file, not a folder")
     tasks = point_tasks(plan_study(study, pipeline, root), study.grid, args.point)
     for stage in pipeline:  # a study some stage cannot serve fails here, before any work
-        if getattr(stage, "check", None) is not None:
+        if stage.check is not None:
             stage.check(study)
     if args.status or args.dry_run:
         print(f"{study.name}: results under {root.resolve()}", file=sys.stderr)
@@ -227,12 +220,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"{study.name}: {len(tasks)} tasks, {n_done} done, {len(tasks) - n_done} to do")
         return 0
     check_output(root, folder=True)
-    full_pipeline = args.point is None and PIPELINE_MODULE == DEFAULT_PIPELINE_MODULE
+    full_pipeline = args.point is None and paper
     if full_pipeline:
         refuse_other_study(root, study.name)
         study_copy = keep_study_file(args.study, root)
     priority = None
-    if PIPELINE_MODULE == DEFAULT_PIPELINE_MODULE:  # longest chains first (step model)
+    if paper:  # longest chains first (step model)
         from forcespace.estimate import point_priorities
 
         priority = point_priorities(study)

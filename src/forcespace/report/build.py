@@ -2,8 +2,9 @@
 
 Reads the results that :func:`forcespace.study.runner.plan_study` lists for the
 study of ``root`` (nothing else), summarizes them per state point
-(:mod:`forcespace.report.summary`), draws the stage plot modules' figures and the
-summary figures (:mod:`forcespace.plots.report`), and writes
+(:mod:`forcespace.report.summary`), draws each stage's figures (the table
+:data:`forcespace.report.figures.FIGURES`) and the summary figures
+(:mod:`forcespace.plots.report`), and writes
 
 * ``<root>/report/index.html``: self-contained (PNGs as base64 data URIs), with the
   paper's value beside each figure, the numbers behind it, its provenance, the
@@ -37,9 +38,7 @@ from forcespace.progress import ProgressCallback, report
 from forcespace.report.figures import (
     ReportFigure,
     Table,
-    finite,
     render_png,
-    representative_points,
     stage_figures,
     state_table,
 )
@@ -72,6 +71,12 @@ SECTIONS: tuple[tuple[str, str, str], ...] = (
     ("potential", "Stage 4: effective potential", ""),
     ("mc", "Stage 5: Monte Carlo of the vertex gas", ""),
     ("freeenergy", "Stage 6: free energy and mu*", ""),
+    (
+        "paper_route",
+        "Stage 6: the paper's literal route to mu*",
+        "The bare potential with the paper's uniform-sampling estimator and its N_v^3 "
+        "extrapolation to the physical N_v, beside the corrected route above.",
+    ),
     ("calibrate", "Stage 6: calibrated mu* across the grid", ""),
     ("rheology", "Stage 7: viscosity and DST flow diagram", ""),
 )
@@ -163,7 +168,6 @@ def _summary_figures(results: StudyResults, summary: StudySummary) -> list[Repor
                 )
             )
     figures.extend(_mc_traces(results))
-    figures.extend(_g2_comparisons(results))
     figures.extend(_theory_figure(results, summary))
     return figures
 
@@ -321,48 +325,6 @@ def _simulated_slope_table(flow: Any) -> Table | None:
         ("phi", "sigma 1", "sigma 2", "eta_r 1", "eta_r 2", "S sim", "S err", "DST"),
         tuple(rows),
     )
-
-
-def _g2_comparisons(results: StudyResults) -> list[ReportFigure]:
-    """Seed Fig. 2c: g2 of the Monte Carlo vertex gas against the data's, per example point."""
-    from forcespace.correlation.g2 import pair_correlation
-
-    try:
-        from forcespace.plots.montecarlo import plot_g2_comparison
-    except ImportError:
-        return []
-    figures = []
-    for point in representative_points(results.grid):
-        corr_task, mc_task = results.task("correlate", point), results.task("mc", point)
-        if not (is_complete(corr_task.path) and is_complete(mc_task.path)):
-            continue
-        target = results.load("correlate", point)
-        sampled = pair_correlation(results.load("mc", point).frames(), target.params)
-
-        def draw(fig: Any, target: Any = target, sampled: Any = sampled) -> None:
-            plot_g2_comparison(target, sampled, axes=fig.subplots(1, 3))
-
-        figures.append(
-            ReportFigure(
-                id=f"mc_g2_comparison_{point.label}",
-                title=f"g2 of the Monte Carlo vertex gas against the data ({point.label})",
-                section="mc",
-                png=render_png(draw, (11.0, 3.6)),
-                stage="mc",
-                keys=(corr_task.key, mc_task.key),
-                params=mc_task.params.canonical_json(),
-                paper=PAPER_TEXT["g2_comparison"],
-                table=Table(
-                    ("quantity", "data", "Monte Carlo"),
-                    (
-                        ("frames", target.n_frames, sampled.n_frames),
-                        ("mean N_v", target.mean_n_v, sampled.mean_n_v),
-                        ("mean area", target.mean_area, sampled.mean_area),
-                    ),
-                ),
-            )
-        )
-    return figures
 
 
 def _nanmean(x: Any) -> float:
@@ -758,8 +720,3 @@ def _theory_tables(results: StudyResults, summary: StudySummary) -> list[tuple[s
             trend_table(summary),
         ),
     ]
-
-
-def finite_columns(summary: StudySummary) -> list[str]:
-    """Names of the summary columns with at least one finite value."""
-    return [c.name for c in COLUMNS if finite(summary.column(c.name)[0])]

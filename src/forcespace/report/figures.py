@@ -1,58 +1,55 @@
-"""Draw the report's figures: the stage plot modules' figures and the summary figures.
+"""Draw the report's figures: each stage's figures from the table :data:`FIGURES`.
 
 A :class:`ReportFigure` is one PNG with everything the report states beside it:
 its title, section, the stage and result keys it was drawn from, those results'
 parameters (provenance), the paper's corresponding value, and a :class:`Table`
 of the numbers behind it.
 
-Stage figures are found, not listed: every public ``plot_*`` function of a stage's
-plot module (:data:`STAGE_PLOT_MODULES`) whose only required argument is the result
-is drawn at the study's representative state points (:func:`representative_points`:
-the grid points nearest the paper's examples (0.76, 10), (0.79, 5) and (0.80, 100)).
-A plot function that takes a sequence of results (``axes=`` instead of ``ax=``) gets
-the results along sigma at the largest phi. Sub-results are tried when the whole
-result does not fit (a tiling series' last tiling; a trajectory's last snapshot and
-its rheology). A function that fails is recorded in ``skipped`` with the reason, so
-that the report says what it could not draw.
+Stage figures are declared, not found: :data:`FIGURES` maps a stage of
+:data:`forcespace.study.pipeline.PIPELINE` to its :class:`Figure` entries, each a plot
+function of :mod:`forcespace.plots` and what it draws (which results, which part of
+them). A per-point figure is drawn at the study's representative state points
+(:func:`representative_points`: the grid points nearest the paper's examples (0.76,
+10), (0.79, 5) and (0.80, 100)); an ``across_sigma`` figure gets the results along
+sigma at the largest phi, one panel each. A figure whose results are not there yet
+(a partial report) is listed in ``skipped``; a figure that fails raises: a broken
+figure is a bug, not a line in the report.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
-import inspect
 import io
 import math
 import re
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 
+from forcespace.io.hdf5 import is_complete
+from forcespace.plots import correlation as _correlation
+from forcespace.plots import freeenergy as _freeenergy
+from forcespace.plots import montecarlo as _montecarlo
+from forcespace.plots import potential as _potential
+from forcespace.plots import rheology as _rheology
+from forcespace.plots import suspension as _suspension
+from forcespace.plots import tiling as _tiling
 from forcespace.report.load import StudyResults
 from forcespace.report.paper import PAPER_TEXT, paper_value
 from forcespace.report.summary import COLUMNS, StudySummary
 from forcespace.study.config import StatePoint
 
 __all__ = [
-    "STAGE_PLOT_MODULES",
+    "FIGURES",
+    "Figure",
     "ReportFigure",
     "Table",
     "render_png",
     "representative_points",
     "stage_figures",
 ]
-
-STAGE_PLOT_MODULES: dict[str, tuple[str, ...]] = {
-    "simulate": ("forcespace.plots.suspension", "forcespace.plots.simulation"),
-    "tile": ("forcespace.plots.tiling",),
-    "correlate": ("forcespace.plots.correlation",),
-    "potential": ("forcespace.plots.potential",),
-    "mc": ("forcespace.plots.montecarlo",),
-    "freeenergy": ("forcespace.plots.freeenergy",),
-    "rheology": ("forcespace.plots.rheology",),
-}
-"""Stage -> candidate plot modules (the first that imports is used)."""
 
 PAPER_EXAMPLES: tuple[tuple[float, float], ...] = ((0.76, 10.0), (0.79, 5.0), (0.80, 100.0))
 """State points the paper shows in detail (radial fit; MC series; calibration point)."""
@@ -116,69 +113,127 @@ def representative_points(grid: Sequence[StatePoint]) -> tuple[StatePoint, ...]:
     return tuple(out)
 
 
-def _plot_module(stage: str) -> Any | None:
-    for name in STAGE_PLOT_MODULES.get(stage, ()):
-        try:
-            return importlib.import_module(name)
-        except ImportError:
-            continue
-    return None
+@dataclasses.dataclass(frozen=True)
+class Figure:
+    """One figure of a stage, as :data:`FIGURES` declares it.
+
+    ``plot`` is a plot function of :mod:`forcespace.plots`, called as
+    ``plot(*select(*results), ax=ax)`` on one axes, or with ``axes=`` a row of
+    ``panels`` axes; ``results`` are the results of ``sources`` (default: the figure's
+    own stage) at the point drawn. ``select`` (default: the results themselves) picks
+    the part a plot draws, e.g. a trajectory's last snapshot. ``across_sigma`` draws
+    one panel per sigma at the largest phi: ``plot(results_along_sigma, axes=...)``.
+    ``needs(result)``, if given, returns why the figure does not apply to a result
+    (``""`` if it does), e.g. a free-energy curve run without the mechanical route.
+    ``title`` and ``table(*arguments)`` replace the default title and the point's
+    summary table.
+    """
+
+    plot: Callable[..., Any]
+    sources: tuple[str, ...] = ()
+    select: Callable[..., tuple[Any, ...]] | None = None
+    panels: int = 0
+    across_sigma: bool = False
+    needs: Callable[[Any], str] | None = None
+    title: str = ""
+    table: Callable[..., Table] | None = None
+    size: tuple[float, float] = (5.2, 3.9)
+
+    @property
+    def name(self) -> str:
+        """The plot function's name without ``plot_`` (figure ids and the paper's text)."""
+        return self.plot.__name__.removeprefix("plot_")
 
 
-def _plot_functions(module: Any) -> list[tuple[str, Callable[..., Any], str]]:
-    """``(name, function, mode)`` with mode ``"ax"`` (one result) or ``"axes"`` (a sequence)."""
-    names = getattr(module, "__all__", None) or [n for n in dir(module) if n.startswith("plot_")]
-    out = []
-    for name in names:
-        func = getattr(module, name, None)
-        if not name.startswith("plot_") or not callable(func):
-            continue
-        try:
-            sig = inspect.signature(func)
-        except (TypeError, ValueError):
-            continue
-        required = [
-            p
-            for p in sig.parameters.values()
-            if p.default is inspect.Parameter.empty
-            and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)
-        ]
-        if len(required) != 1:
-            continue
-        if "ax" in sig.parameters:
-            out.append((name, func, "ax"))
-        elif "axes" in sig.parameters:
-            out.append((name, func, "axes"))
-    return out
+def _last_snapshot(trajectory: Any) -> tuple[Any]:
+    return (trajectory.snapshots[-1],)
 
 
-def _candidates(result: Any) -> list[Any]:
-    """The result, then the sub-results a plot function may want instead."""
-    out = [result]
-    tilings = getattr(result, "tilings", None)
-    if tilings:
-        out.append(tilings[-1])
-    snapshots = getattr(result, "snapshots", None)
-    if snapshots:
-        out.append(snapshots[-1])
-    if getattr(result, "rheology", None) is not None:
-        out.append(result.rheology)
-    return out
+def _last_tiling(series: Any) -> tuple[Any]:
+    return (series.tilings[-1],)
 
 
-def _all_candidates(
-    results: StudyResults, stage: str, point: StatePoint | None, result: Any
-) -> Iterator[Any]:
-    """The result's candidates, then (loaded only if needed) its upstream results'."""
-    yield from _candidates(result)
-    spec = next(s for s in results.stages if s.name == stage)
-    for up in spec.upstream:
-        if results.is_point_stage(up) == (point is not None):
-            try:
-                upstream = results.load(up, point)
-            except Exception:  # a missing upstream only removes candidates
-                continue
-            yield from _candidates(upstream)
+def _target_and_sampled(target: Any, run: Any) -> tuple[Any, Any]:
+    """The data's g2 and the Monte Carlo vertex gas's, on the data's bins."""
+    from forcespace.correlation.g2 import pair_correlation
+
+    return target, pair_correlation(run.frames(), target.params)
+
+
+def _g2_comparison_table(target: Any, sampled: Any) -> Table:
+    return Table(
+        ("quantity", "data", "Monte Carlo"),
+        (
+            ("frames", target.n_frames, sampled.n_frames),
+            ("mean N_v", target.mean_n_v, sampled.mean_n_v),
+            ("mean area", target.mean_area, sampled.mean_area),
+        ),
+    )
+
+
+def _mechanical_samples(curve: Any) -> str:
+    return "" if curve.mechanical is not None else "the curve has no mechanical-route samples"
+
+
+_FREE_ENERGY_PAPER = (
+    Figure(_freeenergy.plot_convergence),
+    Figure(_freeenergy.plot_epsilon),
+    Figure(_freeenergy.plot_free_energy),
+    Figure(_freeenergy.plot_nv_scaling),
+)
+
+FIGURES: Mapping[str, tuple[Figure, ...]] = MappingProxyType(
+    {
+        "simulate": (
+            Figure(_suspension.plot_rheology),
+            Figure(_suspension.plot_snapshot, select=_last_snapshot),
+        ),
+        "tile": (
+            Figure(_tiling.plot_force_network, sources=("simulate",), select=_last_snapshot),
+            Figure(_tiling.plot_tiling, select=_last_tiling),
+        ),
+        "correlate": (
+            Figure(_correlation.plot_g2_map),
+            Figure(_correlation.plot_g2_maps, across_sigma=True),
+            Figure(_correlation.plot_lobe_profile),
+            Figure(_correlation.plot_radial_fit),
+        ),
+        "potential": (
+            Figure(_potential.plot_potential),
+            Figure(_potential.plot_potential_cuts),
+        ),
+        "mc": (
+            Figure(_montecarlo.plot_mu_histogram),
+            Figure(_montecarlo.plot_mu_trajectory),
+            Figure(
+                _montecarlo.plot_g2_comparison,
+                sources=("correlate", "mc"),
+                select=_target_and_sampled,
+                panels=3,
+                title="g2 of the Monte Carlo vertex gas against the data",
+                table=_g2_comparison_table,
+                size=(11.0, 3.6),
+            ),
+        ),
+        "freeenergy": (
+            Figure(_freeenergy.plot_free_energy),
+            Figure(_freeenergy.plot_mechanical, needs=_mechanical_samples),
+        ),
+        # the paper's estimator runs only here (compute_paper_route forces it)
+        "paper_route": _FREE_ENERGY_PAPER,
+        "rheology": (
+            Figure(_rheology.plot_dst_condition),
+            Figure(_rheology.plot_eta_vs_mu),
+            Figure(_rheology.plot_flow_curves),
+            Figure(_rheology.plot_flow_diagram),
+            Figure(_rheology.plot_mu_comparison),
+            Figure(_rheology.plot_mu_star),
+            Figure(_rheology.plot_viscosity),
+        ),
+    }
+)
+"""Stage -> its figures, in the order the report shows them (a test checks that every
+key is a stage of :data:`forcespace.study.pipeline.PIPELINE` and draws every figure)."""
 
 
 def _title(name: str) -> str:
@@ -203,48 +258,43 @@ def _point_table(summary: StudySummary, stage: str, k: int) -> Table | None:
     return Table(("quantity", "value", "error", "unit", "paper"), tuple(rows))
 
 
-def _draw_one(func: Callable[..., Any], mode: str, argument: Any, n_panels: int = 1) -> bytes:
+def _render(figure: Figure, arguments: tuple[Any, ...], n_panels: int) -> bytes:
     def draw(fig: Any) -> None:
-        if mode == "ax":
-            func(argument, ax=fig.add_subplot())
+        if n_panels:
+            figure.plot(*arguments, axes=fig.subplots(1, n_panels, squeeze=False)[0])
         else:
-            func(argument, axes=fig.subplots(1, n_panels, squeeze=False)[0])
+            figure.plot(*arguments, ax=fig.add_subplot())
 
-    size = (5.2, 3.9) if mode == "ax" else (3.6 * n_panels + 0.6, 3.4)
-    return render_png(draw, size)
+    return render_png(draw, figure.size)
 
 
 def stage_figures(
-    results: StudyResults, summary: StudySummary
+    results: StudyResults,
+    summary: StudySummary,
+    table: Mapping[str, Sequence[Figure]] = FIGURES,
 ) -> tuple[list[ReportFigure], list[str]]:
-    """Figures of every stage plot module; and ``skipped`` lines for those not drawn."""
+    """The figures of ``table`` (default :data:`FIGURES`) for the study's stages.
+
+    Also returns ``skipped``: a line for each figure not drawn because its results are
+    missing (a partial report) or it does not apply (:attr:`Figure.needs`).
+    """
     figures: list[ReportFigure] = []
     skipped: list[str] = []
     reps = representative_points(results.grid)
-    for stage in STAGE_PLOT_MODULES:
+    for stage, entries in table.items():
         if not results.has(stage):
             continue
-        module = _plot_module(stage)
-        if module is None:
-            skipped.append(f"{stage}: no plot module ({', '.join(STAGE_PLOT_MODULES[stage])})")
-            continue
-        functions = _plot_functions(module)
-        point_stage = results.is_point_stage(stage)
-        points: Sequence[StatePoint | None] = reps if point_stage else (None,)
-        for name, func, mode in functions:
-            if mode == "axes":
-                fig = _sequence_figure(results, stage, name, func)
-                if isinstance(fig, str):
-                    skipped.append(fig)
+        points: Sequence[StatePoint | None] = reps if results.is_point_stage(stage) else (None,)
+        for figure in entries:
+            if figure.across_sigma:
+                outcome = [_sequence_figure(results, stage, figure)]
+            else:
+                outcome = [_point_figure(results, summary, stage, figure, p) for p in points]
+            for item in outcome:
+                if isinstance(item, str):
+                    skipped.append(item)
                 else:
-                    figures.append(fig)
-                continue
-            for point in points:
-                fig_or_reason = _point_figure(results, summary, stage, name, func, point)
-                if isinstance(fig_or_reason, str):
-                    skipped.append(fig_or_reason)
-                else:
-                    figures.append(fig_or_reason)
+                    figures.append(item)
     return figures, skipped
 
 
@@ -256,67 +306,68 @@ def _point_figure(
     results: StudyResults,
     summary: StudySummary,
     stage: str,
-    name: str,
-    func: Callable[..., Any],
+    figure: Figure,
     point: StatePoint | None,
 ) -> ReportFigure | str:
-    task = results.task(stage, point)
+    """``figure`` of ``stage`` at ``point``; or why it is not drawn (results missing, needs)."""
     where = "" if point is None else f" at {point.label}"
-    try:
-        result = results.load(stage, point)
-    except Exception as exc:  # a missing result is reported, not fatal here
-        return f"{stage}.{name}{where}: {exc}"
-    errors = []
-    png = None
-    for candidate in _all_candidates(results, stage, point, result):
-        try:
-            png = _draw_one(func, "ax", candidate)
-            break
-        except Exception as exc:  # another engineer's plot may not fit this result
-            errors.append(f"{type(exc).__name__}: {exc}")
-    if png is None:
-        return f"{stage}.{name}{where}: failed ({errors[0] if errors else 'no input'})"
-    k = results.grid.index(point) if point is not None else None
-    table = None if k is None else _point_table(summary, stage, k)
-    suffix = "" if point is None else f"_{point.label}"
+    sources = figure.sources or (stage,)
+    tasks = [results.task(source, point) for source in sources]
+    absent = [t.label for t in tasks if not is_complete(t.path)]
+    if absent:
+        return f"{stage}.plot_{figure.name}{where}: result missing ({', '.join(absent)})"
+    loaded = tuple(results.load(source, point) for source in sources)
+    if figure.needs is not None:
+        reason = figure.needs(loaded[0])
+        if reason:
+            return f"{stage}.plot_{figure.name}{where}: not drawn ({reason})"
+    arguments = loaded if figure.select is None else figure.select(*loaded)
+    png = _render(figure, arguments, figure.panels)
+    if figure.table is not None:
+        table = figure.table(*arguments)
+    else:
+        table = None if point is None else _point_table(summary, stage, results.grid.index(point))
+    label = "" if point is None else f" ({point.label})"
+    title = f"{figure.title}{label}" if figure.title else f"{stage}: {_title(figure.name)}{label}"
     return ReportFigure(
-        id=_slug(f"{stage}_{name.removeprefix('plot_')}{suffix}"),
-        title=f"{stage}: {_title(name)}{'' if point is None else f' ({point.label})'}",
+        id=_slug(f"{stage}_{figure.name}{'' if point is None else f'_{point.label}'}"),
+        title=title,
         section=stage,
         png=png,
         stage=stage,
-        keys=(task.key,),
-        params=task.params.canonical_json(),
-        paper=PAPER_TEXT.get(name.removeprefix("plot_"), ""),
+        keys=tuple(t.key for t in tasks),
+        params=results.task(stage, point).params.canonical_json(),
+        paper=PAPER_TEXT.get(figure.name, ""),
         table=table,
     )
 
 
-def _sequence_figure(
-    results: StudyResults, stage: str, name: str, func: Callable[..., Any]
-) -> ReportFigure | str:
+def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> ReportFigure | str:
     """A multi-panel plot across sigma at the largest phi."""
     phi = max(p.phi for p in results.grid)
     points = sorted((p for p in results.grid if p.phi == phi), key=lambda p: p.sigma)
-    try:
-        loaded = [results.load(stage, p) for p in points]
-        png = _draw_one(func, "axes", loaded, n_panels=len(loaded))
-    except Exception as exc:  # reported in the report's "not drawn" list
-        return f"{stage}.{name}: failed ({type(exc).__name__}: {exc})"
-    keys = tuple(results.task(stage, p).key for p in points)
+    tasks = [results.task(stage, p) for p in points]
+    absent = [t.label for t in tasks if not is_complete(t.path)]
+    if absent:
+        return f"{stage}.plot_{figure.name}: result missing ({', '.join(absent)})"
+    loaded = [results.load(stage, p) for p in points]
+    png = _render(
+        dataclasses.replace(figure, size=(3.6 * len(loaded) + 0.6, 3.4)), (loaded,), len(loaded)
+    )
+    keys = tuple(t.key for t in tasks)
     table = Table(
         ("panel", "phi", "sigma", "result key"),
         tuple((i + 1, p.phi, p.sigma, k) for i, (p, k) in enumerate(zip(points, keys))),
     )
     return ReportFigure(
-        id=_slug(f"{stage}_{name.removeprefix('plot_')}_phi{phi:g}"),
-        title=f"{stage}: {_title(name)} at phi = {phi:g}, sigma = "
+        id=_slug(f"{stage}_{figure.name}_phi{phi:g}"),
+        title=f"{stage}: {_title(figure.name)} at phi = {phi:g}, sigma = "
         + ", ".join(f"{p.sigma:g}" for p in points),
         section=stage,
         png=png,
         stage=stage,
         keys=keys,
-        params=results.task(stage, points[0]).params.canonical_json(),
+        params=tasks[0].params.canonical_json(),
         paper="Paper (Fig. 2a): g2 maps at several (phi, sigma); the lobes rotate and the "
         "anisotropy grows as sigma and phi increase."
         if stage == "correlate"

@@ -7,7 +7,7 @@
 
 from __future__ import annotations
 
-from forcespace.study.config import STAGE_PARAMS, StatePoint, Study, load_study, study_from_mapping
+from forcespace.study.config import StatePoint, Study, load_study, study_from_mapping
 from forcespace.study.keys import canonical_json, content_key, derive_seed, task_key
 from forcespace.study.runner import (
     Stage,
@@ -19,10 +19,10 @@ from forcespace.study.runner import (
     plan_study,
     result_path,
     run_study,
+    study_tables,
 )
 
 __all__ = [
-    "STAGE_PARAMS",
     "Stage",
     "StatePoint",
     "Study",
@@ -39,5 +39,6 @@ __all__ = [
     "result_path",
     "run_study",
     "study_from_mapping",
+    "study_tables",
     "task_key",
 ]

@@ -18,10 +18,11 @@ File layout (DESIGN.md, "study")::
 Each table is turned into the stage's :class:`~forcespace.params.Params` with
 :meth:`~forcespace.params.Params.from_mapping` (unknown keys, wrong types and
 out-of-range values raise :class:`~forcespace.errors.ParameterError` naming the
-key). Parameter classes are registered by dotted path in :data:`STAGE_PARAMS` and
-imported only when needed. A parameter class with fields ``phi`` and ``sigma``
-(the simulation's) receives them from each state point; setting them in the
-table is an error.
+key). The parameter class of each table comes from the pipeline's stage table
+(:data:`forcespace.study.pipeline.REGISTRY`, collected from each
+:class:`~forcespace.study.runner.Stage`'s ``params``). A parameter class with
+fields ``phi`` and ``sigma`` (the simulation's) receives them from each state point;
+setting them in the table is an error.
 
 >>> study = study_from_mapping(
 ...     {"grid": {"phi": [0.78, 0.8], "sigma": [10]}, "seed": 3}, registry={}, name="demo"
@@ -34,30 +35,15 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import importlib
 import itertools
 import math
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 from forcespace.errors import DataFormatError, ParameterError
 from forcespace.params import Params, require_range
-
-STAGE_PARAMS: Mapping[str, str] = MappingProxyType(
-    {
-        "simulate": "forcespace.suspension.params:SuspensionParams",
-        "tile": "forcespace.tiling.build:TilingParams",
-        "correlate": "forcespace.correlation.g2:CorrelationParams",
-        "potential": "forcespace.potential.invert:PotentialParams",
-        "mc": "forcespace.montecarlo.sample:MonteCarloParams",
-        "freeenergy": "forcespace.freeenergy.curve:FreeEnergyParams",
-        "rheology": "forcespace.rheology.diagram:RheologyParams",
-    }
-)
-"""Study table name -> ``"module:Class"`` of that stage's parameters (imported lazily)."""
 
 POINT_FIELDS: tuple[str, ...] = ("phi", "sigma")
 """Parameter fields that every state point sets (and a table may not)."""
@@ -102,9 +88,7 @@ class Study:
 
     ``params`` maps a table name (``"simulate"``, ...) to that stage's base
     parameters; use :meth:`params_for` to get a state point's parameters.
-    ``missing`` maps a table name whose parameter class could not be imported (and
-    which the file does not set) to the import error, so that a partial pipeline
-    can still run the stages that exist. ``replicas`` is the number of independent
+    ``replicas`` is the number of independent
     trajectories per state point (``[grid] replicas``): stages of scope ``"replica"``
     (the simulation) run once per replica, in parallel, each with its own seed and
     its share of the point's snapshots, and the per-point stages downstream pool them.
@@ -115,7 +99,6 @@ class Study:
     seed: int = 0
     replicas: int = 1
     params: Mapping[str, Params] = dataclasses.field(default_factory=dict)
-    missing: Mapping[str, str] = dataclasses.field(default_factory=dict)
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -131,31 +114,15 @@ class Study:
             raise ParameterError(f"grid.replicas must be an integer, got {self.replicas!r}")
         require_range("grid.replicas", self.replicas, 1, None)
         object.__setattr__(self, "params", dict(self.params))
-        object.__setattr__(self, "missing", dict(self.missing))
 
     def params_for(self, table: str, point: StatePoint | None = None) -> Params:
         """The parameters of table ``table`` at ``point`` (phi, sigma filled in)."""
         if table not in self.params:
-            if table in self.missing:
-                raise ParameterError(
-                    f"[{table}]: its parameter class is unavailable ({self.missing[table]})"
-                )
             raise ParameterError(f"[{table}]: no such stage table in study {self.name!r}")
         base = self.params[table]
         if point is None or not _takes_point(type(base)):
             return base
         return base.replace(**point.to_dict())
-
-
-def resolve_params_class(path: str) -> type[Params]:
-    """Import ``"module:Class"`` and check that it is a :class:`Params` subclass."""
-    module_name, _, qualname = path.partition(":")
-    obj: Any = importlib.import_module(module_name)
-    for part in qualname.split("."):
-        obj = getattr(obj, part)
-    if not (isinstance(obj, type) and issubclass(obj, Params)):
-        raise TypeError(f"{path} is not a forcespace.params.Params subclass")
-    return obj
 
 
 def _takes_point(cls: type[Params]) -> bool:
@@ -197,15 +164,17 @@ def parse_grid(table: Any) -> tuple[StatePoint, ...]:
 def study_from_mapping(
     data: Mapping[str, Any],
     *,
-    registry: Mapping[str, str] | None = None,
+    registry: Mapping[str, type[Params]] | None = None,
     name: str = "study",
     source: str = "",
 ) -> Study:
     """Validate a parsed study file (see the module docstring) into a :class:`Study`.
 
-    ``registry`` defaults to :data:`STAGE_PARAMS`; tests pass a toy one.
+    ``registry`` (study table -> parameter class) defaults to the pipeline's,
+    :data:`forcespace.study.pipeline.REGISTRY`; tests pass a toy one
+    (:func:`forcespace.study.runner.study_tables` of their stages).
     """
-    registry = STAGE_PARAMS if registry is None else registry
+    registry = _pipeline_tables() if registry is None else registry
     unknown = sorted(set(data) - set(_TOP_KEYS) - set(registry))
     if unknown:
         allowed = ", ".join(sorted({*_TOP_KEYS, *registry}))
@@ -223,23 +192,21 @@ def study_from_mapping(
     replicas = data["grid"].get("replicas", 1)
 
     params: dict[str, Params] = {}
-    missing: dict[str, str] = {}
-    for table, path in registry.items():
+    for table, cls in registry.items():
         raw = data.get(table, {})
         if not isinstance(raw, Mapping):
             raise ParameterError(f"{table} must be a table of parameters, got {raw!r}")
-        try:
-            cls = resolve_params_class(path)
-        except (ImportError, AttributeError, TypeError) as exc:
-            if table in data:
-                raise ParameterError(f"[{table}]: cannot use {path} ({exc})") from exc
-            missing[table] = f"{path}: {exc}"
-            continue
         params[table] = _build_params(cls, table, raw, grid)
     return Study(
-        name=study_name, grid=grid, seed=seed, replicas=replicas, params=params,
-        missing=missing, source=source,
-    )  # fmt: skip
+        name=study_name, grid=grid, seed=seed, replicas=replicas, params=params, source=source
+    )
+
+
+def _pipeline_tables() -> Mapping[str, type[Params]]:
+    """The paper's pipeline's tables (imported here: the pipeline imports this module)."""
+    from forcespace.study.pipeline import REGISTRY
+
+    return REGISTRY
 
 
 def _build_params(
@@ -266,7 +233,7 @@ def _build_params(
     return base
 
 
-def load_study(path: str | Path, *, registry: Mapping[str, str] | None = None) -> Study:
+def load_study(path: str | Path, *, registry: Mapping[str, type[Params]] | None = None) -> Study:
     """Read and validate a study TOML file.
 
     Raises :class:`DataFormatError` (naming the file and line) for a file that is

@@ -40,16 +40,24 @@ its stage's own function, where the physics and the result types live:
 from __future__ import annotations
 
 from collections.abc import Mapping
-from types import MappingProxyType
 from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
+from forcespace.correlation.g2 import CorrelationParams
 from forcespace.errors import DataFormatError, ForcespaceError, ParameterError
+from forcespace.freeenergy.calibrate import CalibrationParams
+from forcespace.freeenergy.curve import FreeEnergyParams
+from forcespace.montecarlo.inversion import RefineParams
+from forcespace.montecarlo.sample import MonteCarloParams
 from forcespace.params import Params
+from forcespace.potential.invert import PotentialParams
 from forcespace.results import Result
-from forcespace.study.config import STAGE_PARAMS
-from forcespace.study.runner import Stage, TaskContext
+from forcespace.rheology.diagram import RheologyParams
+from forcespace.study.runner import Stage, TaskContext, study_tables
+from forcespace.suspension.params import SuspensionParams
+from forcespace.suspension.summary import SummaryParams
+from forcespace.tiling.build import TilingParams
 
 if TYPE_CHECKING:
     from forcespace.study.config import Study
@@ -69,7 +77,7 @@ def _checked(value: object, cls: type[T], what: str, error: type[ForcespaceError
 
 
 def stage_params(ctx: TaskContext, cls: type[P]) -> P:
-    """The task's parameters as the stage's own class (the study table's REGISTRY entry)."""
+    """The task's parameters as the stage's own class (its :class:`Stage`'s ``params``)."""
     return _checked(ctx.params, cls, f"{ctx.stage}: the parameters", ParameterError)
 
 
@@ -132,7 +140,6 @@ def compute_simulate(ctx: TaskContext) -> Result:
     simulation where it stopped (bit for bit the same trajectory as an uninterrupted
     run).
     """
-    from forcespace.suspension.params import SuspensionParams
     from forcespace.suspension.run import simulate
 
     table = stage_params(ctx, SuspensionParams)
@@ -154,7 +161,7 @@ def compute_summarize(ctx: TaskContext) -> Result:
     series is named by its file.
     """
     from forcespace.suspension.run import Trajectory
-    from forcespace.suspension.summary import SummaryParams, summarize
+    from forcespace.suspension.summary import summarize
 
     trajs = upstream_all(ctx, "simulate", Trajectory)
     point = ctx.point
@@ -169,7 +176,7 @@ def compute_tile(ctx: TaskContext) -> Result:
     """Stage 2: one force tiling per snapshot (all replicas, in order), one force scale."""
     from forcespace.results import Provenance
     from forcespace.suspension.run import Trajectory
-    from forcespace.tiling.build import TilingParams, build_tilings
+    from forcespace.tiling.build import build_tilings
     from forcespace.tiling.series import TilingSeries
 
     trajs = upstream_all(ctx, "simulate", Trajectory)
@@ -187,7 +194,7 @@ def compute_tile(ctx: TaskContext) -> Result:
 
 def compute_correlate(ctx: TaskContext) -> Result:
     """Stage 3: g2(h) of the tiling vertices over all frames of the point."""
-    from forcespace.correlation.g2 import CorrelationParams, pair_correlation
+    from forcespace.correlation.g2 import pair_correlation
     from forcespace.tiling.series import TilingSeries
 
     series = upstream_one(ctx, "tile", TilingSeries)
@@ -198,7 +205,7 @@ def compute_correlate(ctx: TaskContext) -> Result:
 def compute_potential(ctx: TaskContext) -> Result:
     """Stage 4: the effective pair potential from g2."""
     from forcespace.correlation.g2 import PairCorrelation
-    from forcespace.potential.invert import PotentialParams, effective_potential
+    from forcespace.potential.invert import effective_potential
 
     target = upstream_one(ctx, "correlate", PairCorrelation)
     return effective_potential(target, stage_params(ctx, PotentialParams))
@@ -208,7 +215,6 @@ def compute_refine(ctx: TaskContext) -> Result:
     """The potential that reproduces the point's g2, at the data's own box (METHODS.md 11)."""
     from forcespace.correlation.g2 import PairCorrelation
     from forcespace.montecarlo.data_box import refine_at_data_box
-    from forcespace.montecarlo.inversion import RefineParams
     from forcespace.potential.model import EffectivePotential
     from forcespace.tiling.series import TilingSeries
 
@@ -230,7 +236,6 @@ def compute_mc(ctx: TaskContext) -> Result:
     """
     from forcespace.correlation.g2 import PairCorrelation
     from forcespace.montecarlo.data_box import RefinedPotential, sample_at_data_box
-    from forcespace.montecarlo.sample import MonteCarloParams
     from forcespace.tiling.series import TilingSeries
 
     return sample_at_data_box(
@@ -247,7 +252,7 @@ def compute_freeenergy(ctx: TaskContext) -> Result:
     The mechanical route's nodes are centred on the point's own tiling-box mu
     (:func:`forcespace.freeenergy.mechanical.centred_nodes`).
     """
-    from forcespace.freeenergy.curve import FreeEnergyParams, free_energy
+    from forcespace.freeenergy.curve import free_energy
     from forcespace.freeenergy.mechanical import centred_nodes
     from forcespace.montecarlo.data_box import RefinedPotential
     from forcespace.tiling.series import TilingSeries, data_mu, physical_box
@@ -270,7 +275,7 @@ def compute_paper_route(ctx: TaskContext) -> Result:
     the table's pair counting (the paper sums over i != j: ``"seed_double"``). Only the
     estimator is forced; everything else comes from the ``[paper_route]`` table.
     """
-    from forcespace.freeenergy.curve import FreeEnergyParams, free_energy
+    from forcespace.freeenergy.curve import free_energy
     from forcespace.potential.model import EffectivePotential
     from forcespace.tiling.series import TilingSeries, physical_box
 
@@ -288,7 +293,7 @@ def compute_calibrate(ctx: TaskContext) -> Result:
 
     The paper's literal route is calibrated too when its stage ran.
     """
-    from forcespace.freeenergy.calibrate import CalibrationParams, calibrate_grid
+    from forcespace.freeenergy.calibrate import calibrate_grid
     from forcespace.freeenergy.curve import FreeEnergyCurve
     from forcespace.suspension.summary import SimulatedRheology
 
@@ -316,7 +321,6 @@ def check_rheology_grid(study: Study) -> None:
 
 def check_frames(study: Study) -> None:
     """The tilings (and every stage after them) need a snapshot at each state point."""
-    from forcespace.suspension.params import SuspensionParams
 
     n = stage_params_of(study, "simulate", SuspensionParams).n_snapshots
     if n < 1:
@@ -333,7 +337,7 @@ def compute_rheology(ctx: TaskContext) -> Result:
     grid (:func:`forcespace.rheology.grid.grid_axes`; NaN where a point is missing).
     """
     from forcespace.freeenergy.calibrate import Calibration
-    from forcespace.rheology.diagram import RheologyParams, flow_diagram
+    from forcespace.rheology.diagram import flow_diagram
     from forcespace.rheology.grid import grid_axes, place_on_grid
     from forcespace.suspension.summary import SimulatedRheology
 
@@ -358,42 +362,51 @@ def compute_rheology(ctx: TaskContext) -> Result:
 # ---------------------------------------------------------------------------- graph
 
 PIPELINE: tuple[Stage, ...] = (
-    Stage("simulate", "simulate", (), "replica", compute_simulate),
-    Stage("summarize", "summarize", ("simulate",), "point", compute_summarize, version=2),
-    Stage("tile", "tile", ("simulate",), "point", compute_tile, check=check_frames),
-    Stage("correlate", "correlate", ("tile",), "point", compute_correlate),
-    Stage("potential", "potential", ("correlate",), "point", compute_potential),
-    Stage("refine", "refine", ("potential", "correlate", "tile"), "point", compute_refine, 2),
-    Stage("mc", "mc", ("refine", "tile", "correlate"), "point", compute_mc, version=2),
-    Stage("freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy),
-    Stage("paper_route", "paper_route", ("potential", "tile"), "point", compute_paper_route),
+    Stage("simulate", "simulate", (), "replica", compute_simulate, params=SuspensionParams),
     Stage(
-        "calibrate",
-        "calibrate",
-        ("freeenergy", "summarize", "paper_route"),
-        "study",
-        compute_calibrate,
-        version=2,
+        "summarize", "summarize", ("simulate",), "point", compute_summarize, version=2,
+        params=SummaryParams,
     ),
     Stage(
-        "rheology",
-        "rheology",
-        ("calibrate", "summarize"),
-        "study",
-        compute_rheology,
-        version=2,
-        check=check_rheology_grid,
+        "tile", "tile", ("simulate",), "point", compute_tile, check=check_frames,
+        params=TilingParams,
     ),
-)
-"""The whole study, in dependency order."""
+    Stage(
+        "correlate", "correlate", ("tile",), "point", compute_correlate,
+        params=CorrelationParams,
+    ),
+    Stage(
+        "potential", "potential", ("correlate",), "point", compute_potential,
+        params=PotentialParams,
+    ),
+    Stage(
+        "refine", "refine", ("potential", "correlate", "tile"), "point", compute_refine, version=2,
+        params=RefineParams,
+    ),
+    Stage(
+        "mc", "mc", ("refine", "tile", "correlate"), "point", compute_mc, version=2,
+        params=MonteCarloParams,
+    ),
+    Stage(
+        "freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy,
+        params=FreeEnergyParams,
+    ),
+    Stage(
+        "paper_route", "paper_route", ("potential", "tile"), "point", compute_paper_route,
+        params=FreeEnergyParams,
+    ),
+    Stage(
+        "calibrate", "calibrate", ("freeenergy", "summarize", "paper_route"), "study",
+        compute_calibrate, version=2, params=CalibrationParams,
+    ),
+    Stage(
+        "rheology", "rheology", ("calibrate", "summarize"), "study", compute_rheology, version=2,
+        check=check_rheology_grid, params=RheologyParams,
+    ),
+)  # fmt: skip
+"""The whole study, in dependency order: each stage's table, parameter class and compute
+function (the report's figures of each stage: :data:`forcespace.report.figures.FIGURES`)."""
 
-REGISTRY: Mapping[str, str] = MappingProxyType(
-    {
-        **STAGE_PARAMS,
-        "summarize": "forcespace.suspension.summary:SummaryParams",
-        "refine": "forcespace.montecarlo.inversion:RefineParams",
-        "calibrate": "forcespace.freeenergy.calibrate:CalibrationParams",
-        "paper_route": "forcespace.freeenergy.curve:FreeEnergyParams",
-    }
-)
-"""Study table -> parameter class, for :func:`forcespace.study.config.load_study`."""
+REGISTRY: Mapping[str, type[Params]] = study_tables(PIPELINE)
+"""Study table -> parameter class, from :data:`PIPELINE` (the default of
+:func:`forcespace.study.config.load_study`)."""

@@ -53,6 +53,7 @@ import time
 import uuid
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
@@ -117,6 +118,9 @@ class Stage:
     ``check(study)``, if given, runs before any task and raises
     :class:`~forcespace.errors.ParameterError` for a study this stage cannot serve (a
     grid too small for a flow diagram), so it fails at once, not hours later.
+    ``params`` is the :class:`~forcespace.params.Params` class of table ``params_key``
+    (:func:`study_tables` collects them for :func:`~forcespace.study.config.load_study`);
+    ``None`` for a stage that reads a table another stage of the pipeline declares.
     """
 
     name: str
@@ -126,6 +130,7 @@ class Stage:
     compute: Callable[[TaskContext], Result]
     version: int = 1
     check: Callable[[Study], None] | None = None  # raises ParameterError before any task runs
+    params: type[Params] | None = None
 
     def __post_init__(self) -> None:
         if not self.name or "/" in self.name or self.name.startswith("."):
@@ -136,7 +141,34 @@ class Stage:
             )
         if not callable(self.compute):
             raise ParameterError(f"stage {self.name}: compute must be callable")
+        if self.params is not None and not (
+            isinstance(self.params, type) and issubclass(self.params, Params)
+        ):
+            raise ParameterError(f"stage {self.name}: params must be a Params subclass")
         object.__setattr__(self, "upstream", tuple(self.upstream))
+
+
+def study_tables(stages: Sequence[Stage]) -> Mapping[str, type[Params]]:
+    """Study table -> parameter class, as the stages declare them (for ``load_study``).
+
+    A table that two stages declare must have one class (the pipeline's
+    ``paper_route`` and ``freeenergy`` have two tables of one class, which is fine).
+
+    >>> from forcespace.study.pipeline import PIPELINE
+    >>> study_tables(PIPELINE)["tile"].__name__
+    'TilingParams'
+    """
+    tables: dict[str, type[Params]] = {}
+    for stage in stages:
+        if stage.params is None:
+            continue
+        known = tables.setdefault(stage.params_key, stage.params)
+        if known is not stage.params:
+            raise ParameterError(
+                f"stage {stage.name}: table [{stage.params_key}] is declared as "
+                f"{known.__name__} and as {stage.params.__name__}"
+            )
+    return MappingProxyType(tables)
 
 
 @dataclasses.dataclass(frozen=True)
