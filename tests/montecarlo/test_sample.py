@@ -274,11 +274,14 @@ def test_nvt_diagnostics_and_their_hdf5_round_trip(tmp_path):
     assert np.isnan(back.tau_mu) and np.isnan(back.n_eff_mu)
     assert type(back.converged) is bool and back.converged == run.converged
     assert type(back.equilibration_start) is int and back.start == "random"
-    # a file written before these fields existed still loads, with the defaults
+    # a file written before these fields existed (and before attribute digests) still
+    # loads, with the defaults
     import h5py
 
+    from forcespace.io.hdf5 import _DIGEST_ATTR
+
     with h5py.File(tmp_path / "nvt.h5", "a") as handle:
-        for name in ("tau_energy", "converged", "start", "equilibration_start"):
+        for name in ("tau_energy", "converged", "start", "equilibration_start", _DIGEST_ATTR):
             del handle.attrs[name]
     old = MonteCarloRun.load(tmp_path / "nvt.h5")
     assert np.isnan(old.tau_energy) and not old.converged and old.start == "random"
