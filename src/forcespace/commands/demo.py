@@ -16,7 +16,7 @@ from forcespace.commands._config import BAR_FORMAT, check_output, keep_study_fil
 from forcespace.errors import ParameterError
 
 NAME = "demo"
-HELP = "run the built-in demo study end to end (10-17 minutes on 2 cores) and build its report"
+HELP = "run the built-in demo study end to end (12-27 minutes on 2 cores) and build its report"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
