@@ -78,11 +78,15 @@ def plot_viscosity(fd: FlowDiagram, ax: Any = None, simulation: bool = True) -> 
     for a, phi in enumerate(fd.phi):
         line = ax.plot(fd.sigma_fine, fd.eta_fine[a], "-", label=f"$\\phi$={phi:.3f}")
         if simulation and fd.eta_sim is not None:
-            ax.plot(fd.sigma, fd.eta_sim[a], "o", color=line[0].get_color())
-    finite = fd.eta_fine[np.isfinite(fd.eta_fine)]
+            err = None if fd.eta_sim_err is None else fd.eta_sim_err[a]
+            ax.errorbar(fd.sigma, fd.eta_sim[a], yerr=err, fmt="o:", lw=0.8, capsize=2,
+                        color=line[0].get_color())  # fmt: skip
+    # the DST line eta ~ sigma (gamma_dot constant), through the data it is read against
+    shown = fd.eta_sim if simulation and fd.eta_sim is not None else fd.eta_fine
+    finite = shown[np.isfinite(shown)]
     if finite.size:
         ref = np.median(finite) * fd.sigma_fine / np.median(fd.sigma_fine)
-        ax.plot(fd.sigma_fine, ref, "k--", lw=0.8, label=r"$\eta \sim \sigma$")
+        ax.plot(fd.sigma_fine, ref, "k--", lw=0.8, label=r"$\eta \sim \sigma$ (DST)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     window = log_window(fd.eta_sim if simulation else None, fd.eta_fine)
