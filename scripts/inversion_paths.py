@@ -58,8 +58,9 @@ def main(argv: list[str] | None = None) -> int:
         invert_potential,
         iteration_potential,
         pmf_start,
+        potential_params_of,
     )
-    from forcespace.potential.invert import PotentialParams, potential_from_v2
+    from forcespace.potential.invert import potential_from_v2
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--root", default="forcespace-demo")
@@ -76,8 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     (point,) = load_points(args.root, [(phi, sig)])
     refine = RefineParams(n_iterations=args.iterations, max_step=args.max_step)
     bins = comparison_bins(point.corr, refine.rebin, refine.r_min, refine.r_max, refine.min_counts)
-    pot_params = point.pot.params if isinstance(point.pot.params, PotentialParams) else None
-    pot_params = pot_params or PotentialParams()
+    pot_params = potential_params_of(point.pot)
     print(
         f"# {point.label}: N_v {point.n_v}, mu {point.mu:.4f}, {bins.index.size} bins, "
         f"r in [{refine.r_min}, {refine.r_max}], data g2 max {np.asarray(point.corr.g2).max():.1f}"

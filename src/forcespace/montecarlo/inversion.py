@@ -308,13 +308,14 @@ def pmf_start(potential: EffectivePotential, target: Any, r_min: float) -> np.nd
     return v2 + radial[index]
 
 
-def _potential_params(potential: EffectivePotential) -> PotentialParams:
+def potential_params_of(potential: EffectivePotential) -> PotentialParams:
+    """The PotentialParams a potential was made with (the defaults if it holds none)."""
     found = potential.params
     return found if isinstance(found, PotentialParams) else PotentialParams()
 
 
 def _basis(potential: EffectivePotential, params: RefineParams) -> PolarBasis:
-    pot_params = _potential_params(potential)
+    pot_params = potential_params_of(potential)
     return polar_basis(potential.x_edges, params, pot_params.h_co, pot_params.fermi_steepness)
 
 
@@ -332,7 +333,7 @@ def _tabulate(
 ) -> EffectivePotential:
     """The inversion's table ``v2`` as a potential (F_c, core and kind of ``params``)."""
     return potential_from_v2(
-        potential.x_edges, potential.y_edges, v2, _potential_params(potential),
+        potential.x_edges, potential.y_edges, v2, potential_params_of(potential),
         kind=params.method, target_g2=np.asarray(target.g2, dtype=float),
         provenance=Provenance.make("refine", params),
         disk_diameter=params.r_min if params.core == "hard_disk" else 0.0,
