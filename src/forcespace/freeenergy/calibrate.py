@@ -19,6 +19,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from forcespace import paper
 from forcespace.errors import ForcespaceError, ParameterError
 from forcespace.freeenergy.curve import FreeEnergyCurve, calibrate_f_p_star, reweight
 from forcespace.params import Params, require_choice, require_range
@@ -35,7 +36,7 @@ class CalibrationParams(Params):
     STAGE: ClassVar[str] = "calibrate"
 
     mode: str = "simulated_mu"  # "simulated_mu": mu*(point) = simulated mu; "fixed": f_p_star
-    f_p_star: float = 6.5e-4  # used when mode = "fixed" [1/force_scale^2]
+    f_p_star: float = paper.F_P_STAR  # used when mode = "fixed" [1/force_scale^2]
     point_phi: float | None = None  # calibration point; None: the largest phi of the grid
     point_sigma: float | None = None  # None: the largest sigma of the grid [sigma0]
 

@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
+from forcespace import paper
 from forcespace.errors import ParameterError
 from forcespace.freeenergy.ideal import (
     box_area_array,
@@ -82,19 +83,19 @@ class FreeEnergyParams(Params):
 
     STAGE: ClassVar[str] = "freeenergy"
 
-    sigma: float = 15.0  # Gamma_yy = -Gamma_xx of the tiling box [force units]
-    n_v: int = 3000  # physical number of vertices N_v
-    f_p_star: float = 6.5e-4  # the seed's f_p* [1/force units^2] (start value if calibrating)
+    sigma: float = paper.SIGMA_BOX  # sigma_box = Gamma_yy = -Gamma_xx of the box [force units]
+    n_v: int = paper.N_V  # physical number of vertices N_v
+    f_p_star: float = paper.F_P_STAR  # [1/force units^2] (start value if calibrating)
     calibrate_mu: float | None = None  # fit f_p* so that mu* equals this (decision 13)
     calibrate_with: Literal["mechanical", "npt", "paper"] = "mechanical"  # also the primary
     estimators: tuple[str, ...] = ESTIMATORS
     pair_counting: Literal["once", "seed_double"] = "once"
     mu_grid: tuple[float, ...] = tuple(round(0.25 + 0.02 * k, 2) for k in range(11))
     # the seed's estimator
-    paper_n_v: tuple[int, ...] = (128, 256, 512, 768, 1024)
-    paper_n_mc: tuple[int, ...] = (50000, 50000, 50000, 37500, 25000)
-    paper_fit_n_v: tuple[int, ...] = (512, 1024)
-    paper_power: float = 3.0  # the seed's eps = N_v^3 e(mu)
+    paper_n_v: tuple[int, ...] = paper.EPSILON_N_V
+    paper_n_mc: tuple[int, ...] = paper.EPSILON_N_MC
+    paper_fit_n_v: tuple[int, ...] = paper.EPSILON_FIT_N_V
+    paper_power: float = paper.EPSILON_POWER  # the seed's eps = N_v^3 e(mu)
     paper_n_eff_threshold: float = 100.0  # smallest fit-size n_eff with an error (6.2)
     # Monte Carlo (mechanical and NPT routes), see MonteCarloParams
     mechanical_mu: tuple[float, ...] = (0.27, 0.30, 0.33, 0.36, 0.39, 0.42, 0.45)

@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from forcespace import paper
 from forcespace.params import require_positive, require_range
 
 
@@ -32,19 +33,19 @@ def _check(mu: float, sigma: float) -> None:
     require_positive("sigma", sigma)
 
 
-def tiling_box(mu: float, sigma: float = 15.0) -> np.ndarray:
+def tiling_box(mu: float, sigma: float = paper.SIGMA_BOX) -> np.ndarray:
     """M(mu) (2, 2), columns Gamma_x = (-sigma, -sigma/mu), Gamma_y = (sigma/mu, sigma)."""
     _check(mu, sigma)
     return np.array([[-sigma, sigma / mu], [-sigma / mu, sigma]])
 
 
-def box_area(mu: float, sigma: float = 15.0) -> float:
+def box_area(mu: float, sigma: float = paper.SIGMA_BOX) -> float:
     """A(mu) = sigma^2 (1/mu^2 - 1) [force units^2]."""
     _check(mu, sigma)
     return sigma**2 * (1.0 / mu**2 - 1.0)
 
 
-def box_area_derivative(mu: float, sigma: float = 15.0) -> float:
+def box_area_derivative(mu: float, sigma: float = paper.SIGMA_BOX) -> float:
     """dA/dmu = -2 sigma^2 / mu^3."""
     _check(mu, sigma)
     return -2.0 * sigma**2 / mu**3
@@ -56,7 +57,7 @@ def box_derivative_map(mu: float) -> np.ndarray:
     return np.array([[-1.0 / mu, 1.0], [1.0, -1.0 / mu]]) / (1.0 - mu * mu)
 
 
-def mu_of_area(area: float, sigma: float = 15.0) -> float:
+def mu_of_area(area: float, sigma: float = paper.SIGMA_BOX) -> float:
     """The inverse of :func:`box_area`: mu = (1 + A/sigma^2)^(-1/2)."""
     require_positive("area", area)
     return 1.0 / math.sqrt(1.0 + area / sigma**2)

@@ -57,9 +57,10 @@ from typing import ClassVar, Literal
 import numpy as np
 from numba import njit
 
+from forcespace import paper
 from forcespace.errors import ParameterError
 from forcespace.geometry.box import lagrange_gauss_reduce
-from forcespace.montecarlo.box import box_area, box_derivative_map, mu_of_area, tiling_box
+from forcespace.montecarlo.box import box_area, box_derivative_map, tiling_box
 from forcespace.montecarlo.cells import (
     CellGeometry,
     CellGrid,
@@ -82,7 +83,6 @@ from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
 from forcespace.stats.equilibration import detect_equilibration, statistical_inefficiency
 
-IDEAL_GAS_MU_STAR = mu_of_area(1.0 / 6.5e-4, 15.0)  # 0.3572 (METHODS.md 5.2)
 BOX_VARIABLES = ("mu", "log_area")
 
 
@@ -92,10 +92,10 @@ class MonteCarloParams(Params):
 
     STAGE = "montecarlo"
 
-    n_vertices: int = 3000  # N_v
-    sigma: float = 15.0  # Gamma_yy = -Gamma_xx [force units]
-    f_p_star: float = 6.5e-4  # the seed's "pressure" [1/force units^2]
-    mu_init: float = 0.3572  # initial (NVT: fixed) box parameter mu
+    n_vertices: int = paper.N_V  # N_v
+    sigma: float = paper.SIGMA_BOX  # sigma_box = Gamma_yy = -Gamma_xx [force units]
+    f_p_star: float = paper.F_P_STAR  # the seed's "pressure" [1/force units^2]
+    mu_init: float = paper.IDEAL_GAS_MU_STAR  # initial (NVT: fixed) box parameter mu
     ensemble: Literal["npt", "nvt"] = "npt"
     n_sweeps: int = 1000  # production sweeps (one sweep = N_v vertex moves)
     n_tune_sweeps: int = 100  # tuning / equilibration sweeps before recording

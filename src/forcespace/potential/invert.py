@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from forcespace import paper
 from forcespace.errors import DataFormatError
 from forcespace.params import Params, require_positive, require_range
 from forcespace.potential.model import EffectivePotential, cutoff_radius, tabulate
@@ -43,9 +44,11 @@ class PotentialParams(Params):
 
     STAGE = "potential"
 
-    h_hc: float = 0.02  # hard-core scale [force units of the heights]
-    h_co: float = 10.0  # Fermi cut-off centre [force units]
-    fermi_steepness: float = 3.0  # k in F_c = 1/(1 + exp(k (|h| - h_CO))) [1/force units]
+    h_hc: float = paper.H_HC  # hard-core scale [force units of the heights]
+    h_co: float = paper.H_CO  # Fermi cut-off centre [force units]
+    fermi_steepness: float = (
+        paper.FERMI_STEEPNESS
+    )  # k in F_c = 1/(1 + exp(k (|h| - h_CO))) [1/force units]
     fermi_tolerance: float = 1e-4  # V is cut to 0 where F_c < this (cutoff = h_CO + tail)
     hard_core: bool = True  # add the analytic hard core V_HC
     smoothing_bins: float = 1.0  # Gaussian smoothing width of g2 [bins]; 0 = none

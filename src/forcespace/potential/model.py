@@ -20,19 +20,24 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from forcespace import paper
 from forcespace.errors import ParameterError
 from forcespace.params import Params
 from forcespace.potential.table import TableArgs, evaluate_many, gradient_many
 from forcespace.results import Provenance, Result
 
 
-def fermi_cutoff(r: np.ndarray, h_co: float, steepness: float = 3.0) -> np.ndarray:
+def fermi_cutoff(
+    r: np.ndarray, h_co: float, steepness: float = paper.FERMI_STEEPNESS
+) -> np.ndarray:
     """F_c(r) = 1/(1 + exp(k (r - h_CO))) (seed SI), evaluated without overflow."""
     z = np.clip(steepness * (np.asarray(r, dtype=float) - h_co), -700.0, 700.0)
     return 1.0 / (1.0 + np.exp(z))
 
 
-def cutoff_radius(h_co: float, steepness: float = 3.0, tolerance: float = 1e-4) -> float:
+def cutoff_radius(
+    h_co: float, steepness: float = paper.FERMI_STEEPNESS, tolerance: float = 1e-4
+) -> float:
     """The radius where F_c falls to ``tolerance``: h_CO + ln(1/tol - 1)/k [force units]."""
     return h_co + math.log(1.0 / tolerance - 1.0) / steepness
 
@@ -71,7 +76,7 @@ class EffectivePotential(Result):
     spacing_y: float
     table: np.ndarray
     cutoff: float
-    h_hc: float = 0.02
+    h_hc: float = paper.H_HC
     hc_amplitude: float = 0.0
     disk_diameter: float = 0.0
     h_co: float = math.nan
@@ -138,8 +143,8 @@ def tabulate(
     spacing: float,
     *,
     h_co: float = math.nan,
-    steepness: float = 3.0,
-    h_hc: float = 0.02,
+    steepness: float = paper.FERMI_STEEPNESS,
+    h_hc: float = paper.H_HC,
     hard_core: bool = False,
     disk_diameter: float = 0.0,
     origin: float = 0.0,

@@ -46,6 +46,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from forcespace import paper
 from forcespace.errors import ParameterError
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.progress import ProgressCallback, report
@@ -73,8 +74,8 @@ class RheologyParams(Params):
 
     law: Literal["power", "boyer"] = "power"  # constitutive law eta(mu)
     mu_c: float | None = None  # jamming friction coefficient; None: mu*(mu_c_phi, mu_c_sigma)
-    mu_c_phi: float = 0.80  # phi of the state that defines mu_c [1]
-    mu_c_sigma: float = 100.0  # sigma of the state that defines mu_c [sigma0]
+    mu_c_phi: float = paper.CALIBRATION_PHI  # phi of the state that defines mu_c [1]
+    mu_c_sigma: float = paper.CALIBRATION_SIGMA  # sigma of the state defining mu_c [sigma0]
     # when the theory has no mu* at (mu_c_phi, mu_c_sigma): "error" stops the stage;
     # "lowest" takes the lowest finite mu* of the grid (the analogue of the SI's "lowest
     # value observed"), recorded in FlowDiagram.mu_c_source

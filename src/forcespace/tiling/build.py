@@ -28,6 +28,7 @@ from typing import Literal
 
 import numpy as np
 
+from forcespace import paper
 from forcespace.datachecks import require_finite
 from forcespace.errors import DataFormatError, ParameterError
 from forcespace.params import Params, require_choice, require_positive, require_range
@@ -71,7 +72,7 @@ class TilingParams(Params):
     reflect_y: bool = True  # mirror y -> -y so that Gamma_yy > 0 for u_x = +gamma_dot y
     planarize: bool = True  # insert crossing vertices; False: a crossing is an error
     scale: Literal["sigma_box", "imposed_stress", "fixed"] = "sigma_box"  # decision 7
-    sigma_box: float = 15.0  # target mean Gamma_yy [force_scale] for scale = "sigma_box"
+    sigma_box: float = paper.SIGMA_BOX  # target mean Gamma_yy [force_scale], scale = "sigma_box"
     force_scale: float = 1.0  # [F0] the scale for scale = "fixed"
 
     def validate(self) -> None:
