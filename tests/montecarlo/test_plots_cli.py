@@ -23,7 +23,7 @@ def test_plots_draw(tmp_path):
     v = gaussian_potential(1.0, 1.0, 4.0)
     run = monte_carlo(v, MonteCarloParams(n_vertices=30, n_sweeps=40, n_tune_sweeps=5,
                                           box_move_every=1, record_every=2))  # fmt: skip
-    assert plot_potential(hard_core_potential(), h_max=2.0, n=21).get_xlabel() == "$h_x$"
+    assert plot_potential(hard_core_potential(), h_max=2.0, n=21).get_xlabel().startswith("$h_x$")
     assert len(plot_potential_cuts(v).lines) == 5
     assert len(plot_mu_trajectory(run).lines) == 1
     plot_mu_histogram(run)

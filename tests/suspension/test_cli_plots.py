@@ -68,5 +68,5 @@ def test_plots(tmp_path):
     traj = simulate(
         SuspensionParams(n_particles=40, phi=0.7, equilibration_strain=0.01, n_snapshots=1)
     )
-    assert plot_rheology(traj).get_ylabel() == r"$\eta_r$"
+    assert plot_rheology(traj).get_ylabel().startswith(r"$\eta_r")
     assert plot_snapshot(traj.snapshots[0]) is not None

@@ -16,6 +16,7 @@ from matplotlib.colors import Normalize, TwoSlopeNorm
 from forcespace.correlation.clustering import g2_model
 
 __all__ = [
+    "FORCE_UNIT",
     "MEASURES",
     "g2_norm",
     "plot_g2_map",
@@ -24,6 +25,11 @@ __all__ = [
     "plot_measure",
     "plot_radial_fit",
 ]
+
+
+FORCE_UNIT = "$F_s$"
+"""The tiling's force unit, on every force-space axis: the state point's forces divided by
+one constant so that the mean Gamma_yy of its frames is 15 (``TilingParams.scale``)."""
 
 
 def _err(cov: float, boot: float) -> float:
@@ -114,8 +120,8 @@ def plot_g2_map(
     if extent is not None:
         ax.set_xlim(-extent, extent)
         ax.set_ylim(-extent, extent)
-    ax.set_xlabel("$h_x$")
-    ax.set_ylabel("$h_y$")
+    ax.set_xlabel(f"$h_x$ [{FORCE_UNIT}]")
+    ax.set_ylabel(f"$h_y$ [{FORCE_UNIT}]")
     if title:
         ax.set_title(title)
     if colorbar:
@@ -161,19 +167,22 @@ def plot_radial_fit(
     r = corr.r_centres
     sel = r <= h_max
     y = corr.g2_radial[sel] - (1.0 if log else 0.0)
-    ax.errorbar(r[sel], y, yerr=corr.g2_radial_err[sel], fmt=".", ms=3, lw=0.6, label="data")
+    ax.errorbar(
+        r[sel], y, yerr=corr.g2_radial_err[sel], fmt=".", ms=3, lw=0.6, label="data (±1 s.e.)"
+    )
     fit = corr.clustering
     if fit.converged:
         hh = np.linspace(r[sel][0] if log else 0.0, h_max, 400)
         model = g2_model(hh, fit.c, fit.a, fit.b) - (1.0 if log else 0.0)
         label = f"fit: C={fit.c:.3g}, a={fit.a:.3g}, b={fit.b:.3g}"
         ax.plot(hh, model, "-", lw=1.2, label=label)
-        ax.axvline(fit.xi_hwhm, ls=":", lw=0.8, color="k")
+        ax.axvline(fit.xi_hwhm, ls=":", lw=0.8, color="k", label=rf"$\xi$ = {fit.xi_hwhm:.3g}")
     if log:
         ax.set_xscale("log")
         ax.set_yscale("log")
-    ax.set_xlabel("$h$")
+    ax.set_xlabel(f"$h = |\\vec h|$ [{FORCE_UNIT}]")
     ax.set_ylabel("$g_2(h) - 1$" if log else "$g_2(h)$")
+    ax.set_xlim(0.0 if not log else None, h_max)
     ax.legend(fontsize="small")
     return ax
 
@@ -184,15 +193,20 @@ def plot_lobe_profile(corr: Any, ax: Axes | None = None) -> Axes:
     lob = corr.lobes
     edges = np.rad2deg(lob.theta_edges)
     centres = 0.5 * (edges[1:] + edges[:-1])
-    ax.errorbar(centres, lob.profile, yerr=lob.profile_err, fmt=".", ms=3, lw=0.6)
+    ax.errorbar(
+        centres, lob.profile, yerr=lob.profile_err, fmt=".", ms=3, lw=0.6, label="data (±1 s.e.)"
+    )
     grid = np.linspace(0.0, np.pi, 721)
-    ax.plot(np.rad2deg(grid), lob.smooth_profile(grid), "-", lw=1.2)
-    for theta in (lob.theta_1, lob.theta_2):
+    ax.plot(np.rad2deg(grid), lob.smooth_profile(grid), "-", lw=1.2, label="smoothed")
+    for k, theta in enumerate((lob.theta_1, lob.theta_2)):
         if np.isfinite(theta):
-            ax.axvline(theta, ls=":", color="k", lw=0.8)
+            ax.axvline(
+                theta, ls=":", color="k", lw=0.8, label=rf"$\theta_{k + 1}$ = {theta:.0f}$^\circ$"
+            )
     ax.set_xlabel(r"$\theta$ [deg]")
-    ax.set_ylabel(rf"$g_2$, ${lob.r_in:g} \leq |h| < {lob.r_out:g}$")
+    ax.set_ylabel(rf"$g_2$ on ${lob.r_in:g} \leq |\vec h| < {lob.r_out:g}$ $F_s$")
     ax.set_xlim(0, 180)
+    ax.legend(fontsize="small")
     return ax
 
 

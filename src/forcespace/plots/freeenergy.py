@@ -30,9 +30,10 @@ def plot_epsilon(curve: FreeEnergyCurve, ax: Any = None, n_v: int | None = None,
     sizes = paper.n_v.tolist()
     k = sizes.index(n_v) if n_v is not None else len(sizes) - 1
     kw.setdefault("label", f"$N_v$ = {sizes[k]}")
-    ax.errorbar(paper.mu, paper.epsilon[k], yerr=paper.epsilon_err[k], marker="o", **kw)
+    ax.errorbar(paper.mu, paper.epsilon[k], yerr=paper.epsilon_err[k], marker="o", capsize=2, **kw)
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(r"$\epsilon(\mu, N_v)$")
+    ax.legend(fontsize="small", title=r"$\pm$ 1 s.e.", title_fontsize="small")
     return ax
 
 
@@ -108,13 +109,15 @@ def plot_mechanical(curve: FreeEnergyCurve, ax: Any = None) -> Any:
         raise ValueError("the curve has no mechanical-route samples")
     fit = fit_p_ex(mech, curve.params.mechanical_degree)
     fine = np.linspace(mech.mu.min(), mech.mu.max(), 200)
-    ax.errorbar(mech.mu, mech.p_ex, yerr=mech.p_ex_err, fmt="o", label=r"$p_{ex}$ (NVT)")
+    ax.errorbar(mech.mu, mech.p_ex, yerr=mech.p_ex_err, fmt="o", capsize=2,
+                label=r"$p_{ex}$ (NVT) $\pm$ 1 s.e.")  # fmt: skip
     ax.plot(fine, fit(fine), "-", label="fit")
     ax.plot(fine, 1.0 / box_area_array(fine, mech.sigma) - curve.f_p_star, "--",
             label=r"$1/A - f_p^*$")  # fmt: skip
     if curve.mechanical_mu_star is not None and np.isfinite(curve.mechanical_mu_star):
-        ax.axvline(curve.mechanical_mu_star, color="k", lw=0.8)
+        ax.axvline(curve.mechanical_mu_star, color="k", lw=0.8,
+                   label=rf"root $\mu^*$ = {curve.mechanical_mu_star:.4f}")  # fmt: skip
     ax.set_xlabel(r"$\mu$")
-    ax.set_ylabel(r"$\langle \partial U/\partial\mu \rangle / (N A')$")
+    ax.set_ylabel(r"$\langle \partial U/\partial\mu \rangle / (N A')$ [$F_s^{-2}$]")
     ax.legend(fontsize="small")
     return ax

@@ -13,6 +13,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.colors import TwoSlopeNorm
 
+from forcespace.plots.correlation import FORCE_UNIT
+
 __all__ = ["plot_potential", "plot_potential_cuts"]
 
 
@@ -35,10 +37,10 @@ def plot_potential(
     v = potential.evaluate(np.stack([hx, hy], axis=-1))
     v = np.clip(np.where(np.isfinite(v), v, v_lim), -v_lim, v_lim)
     mesh = ax.pcolormesh(x, x, v.T, cmap=cmap, norm=TwoSlopeNorm(0.0, -v_lim, v_lim), **kw)
-    ax.figure.colorbar(mesh, ax=ax, label=r"$V(\vec h)$")
+    ax.figure.colorbar(mesh, ax=ax, label=rf"$\beta V(\vec h)$ (clipped at $\pm${v_lim:g})")
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$h_x$")
-    ax.set_ylabel(r"$h_y$")
+    ax.set_xlabel(f"$h_x$ [{FORCE_UNIT}]")
+    ax.set_ylabel(f"$h_y$ [{FORCE_UNIT}]")
     return ax
 
 
@@ -54,7 +56,8 @@ def plot_potential_cuts(
         ax.plot(r, potential.evaluate(np.column_stack([r * np.cos(t), r * np.sin(t)])),
                 label=rf"$\theta = {a:g}^\circ$", **kw)  # fmt: skip
     ax.axhline(0.0, color="0.5", lw=0.5)
-    ax.set_xlabel(r"$|\vec h|$")
-    ax.set_ylabel(r"$V$")
-    ax.legend()
+    ax.set_xlabel(rf"$|\vec h|$ [{FORCE_UNIT}]")
+    ax.set_ylabel(r"$\beta V$")
+    ax.set_xlim(float(r[0]), float(r[-1]))
+    ax.legend(fontsize="small")
     return ax

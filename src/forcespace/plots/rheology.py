@@ -21,6 +21,24 @@ def _axes(ax: Any) -> Any:
     return ax
 
 
+def _legend(ax: Any, extra: list[tuple[str, str, str]], **kw: Any) -> None:
+    """The axes' legend plus black proxy entries ``(linestyle, marker, label)`` for what the
+    colours (one per phi) share, e.g. lines = theory, points = simulation."""
+    from matplotlib.lines import Line2D
+
+    handles, labels = ax.get_legend_handles_labels()
+    for ls, marker, label in extra:
+        handles.append(Line2D([], [], color="k", ls=ls, marker=marker, ms=4, lw=0.9))
+        labels.append(label)
+    kw.setdefault("fontsize", "x-small")
+    ax.legend(handles, labels, **kw)
+
+
+def _sigma_limits(ax: Any, fd: FlowDiagram) -> None:
+    """The stress axis spans the grid's stresses (the fine curves run no further)."""
+    ax.set_xlim(float(fd.sigma_fine[0]), float(fd.sigma_fine[-1]))
+
+
 def log_window(reference: Any, fallback: Any, span: float = 30.0) -> tuple[float, float] | None:
     """Axis limits [min/span, max*span] of the finite positive ``reference`` values (the
     simulation's), or of ``fallback``'s 5-95 percentiles; None when there are none.
@@ -49,11 +67,12 @@ def plot_mu_star(fd: FlowDiagram, ax: Any = None) -> Any:
         pts = ax.errorbar(fd.sigma, fd.mu_star[a], yerr=fd.mu_star_err[a], fmt="o",
                           label=f"$\\phi$={phi:.3f}")  # fmt: skip
         ax.plot(fd.sigma_fine, fd.mu_fine[a], "-", color=pts[0].get_color())
-    ax.axhline(fd.mu_c, color="k", ls=":", lw=0.8, label=r"$\mu_c$")
+    ax.axhline(fd.mu_c, color="k", ls=":", lw=0.8, label=rf"$\mu_c$ = {fd.mu_c:.3f}")
     ax.set_xscale("log")
+    _sigma_limits(ax, fd)
     ax.set_xlabel(r"$\sigma_{xy}/\sigma_0$")
     ax.set_ylabel(r"$\mu^*$")
-    ax.legend(fontsize="small")
+    _legend(ax, [("none", "o", r"$\mu^*$ $\pm$ 1 s.e."), ("-", "", "interpolant")])
     return ax
 
 
@@ -63,11 +82,13 @@ def plot_dst_condition(fd: FlowDiagram, ax: Any = None, phi_index: int = -1) -> 
     a = phi_index % fd.phi.size
     ax.plot(fd.sigma_fine, fd.dst_lhs_fine[a], label=r"$(\sigma/\mu)|d\mu/d\sigma|$")
     ax.plot(fd.sigma_fine, fd.dst_rhs_fine[a], label=r"$(\mu-\mu_c)/(\mu+\mu_c)$")
-    for r in fd.dst_roots[a][np.isfinite(fd.dst_roots[a])]:
-        ax.axvline(r, color="k", lw=0.6, ls="--")
+    for k, r in enumerate(fd.dst_roots[a][np.isfinite(fd.dst_roots[a])]):
+        ax.axvline(r, color="k", lw=0.6, ls="--", label="DST root" if k == 0 else None)
     ax.set_xscale("log")
+    _sigma_limits(ax, fd)
     ax.set_xlabel(r"$\sigma_{xy}/\sigma_0$")
-    ax.set_title(f"$\\phi$ = {fd.phi[a]:.3f}")
+    ax.set_ylabel("the two sides of seed Eq. 8")
+    ax.set_title(f"$\\phi$ = {fd.phi[a]:.3f}, $\\mu_c$ = {fd.mu_c:.3f}")
     ax.legend(fontsize="small")
     return ax
 
@@ -75,26 +96,36 @@ def plot_dst_condition(fd: FlowDiagram, ax: Any = None, phi_index: int = -1) -> 
 def plot_viscosity(fd: FlowDiagram, ax: Any = None, simulation: bool = True) -> Any:
     """SI viscosity figure: eta(sigma) per phi from the theory (lines), simulation (points)."""
     ax = _axes(ax)
+    extra = [("-", "", r"theory $K\mu^*(\mu^*-\mu_c)^{-2}$")]
+    sim = simulation and fd.eta_sim is not None
+    if sim:
+        extra.append((":", "o", r"simulation $\pm$ 1 s.e."))
+    wc = fd.eta_wc_fine if simulation else None
+    if wc is not None:
+        extra.append(("--", "", "Wyart-Cates fit"))
     for a, phi in enumerate(fd.phi):
         line = ax.plot(fd.sigma_fine, fd.eta_fine[a], "-", label=f"$\\phi$={phi:.3f}")
-        if simulation and fd.eta_sim is not None:
+        if sim:
             err = None if fd.eta_sim_err is None else fd.eta_sim_err[a]
             ax.errorbar(fd.sigma, fd.eta_sim[a], yerr=err, fmt="o:", lw=0.8, capsize=2,
                         color=line[0].get_color())  # fmt: skip
+        if wc is not None:
+            ax.plot(fd.sigma_fine, wc[a], "--", lw=0.9, color=line[0].get_color())
     # the DST line eta ~ sigma (gamma_dot constant), through the data it is read against
     shown = fd.eta_sim if simulation and fd.eta_sim is not None else fd.eta_fine
     finite = shown[np.isfinite(shown)]
     if finite.size:
         ref = np.median(finite) * fd.sigma_fine / np.median(fd.sigma_fine)
-        ax.plot(fd.sigma_fine, ref, "k--", lw=0.8, label=r"$\eta \sim \sigma$ (DST)")
+        ax.plot(fd.sigma_fine, ref, color="0.4", ls="-.", lw=0.8, label=r"$\eta \sim \sigma$ (DST)")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    _sigma_limits(ax, fd)
     window = log_window(fd.eta_sim if simulation else None, fd.eta_fine)
     if window is not None:  # the theory diverges where mu* reaches mu_c
         ax.set_ylim(*window)
     ax.set_xlabel(r"$\sigma_{xy}/\sigma_0$")
-    ax.set_ylabel(r"$\eta_r$")
-    ax.legend(fontsize="small")
+    ax.set_ylabel(r"$\eta_r = \eta/\eta_0$")
+    _legend(ax, extra)
     return ax
 
 
@@ -104,36 +135,49 @@ def plot_eta_vs_mu(fd: FlowDiagram, ax: Any = None) -> Any:
     if fd.eta_sim is None or fd.mu_sim is None:
         raise ValueError("the diagram has no simulated eta and mu")
     for a, phi in enumerate(fd.phi):
-        ax.plot(fd.mu_sim[a], fd.eta_sim[a], "o", label=f"$\\phi$={phi:.3f}")
+        ax.errorbar(fd.mu_sim[a], fd.eta_sim[a],
+                    yerr=None if fd.eta_sim_err is None else fd.eta_sim_err[a],
+                    xerr=None if fd.mu_sim_err is None else fd.mu_sim_err[a],
+                    fmt="o", ms=4, capsize=2, label=f"$\\phi$={phi:.3f}")  # fmt: skip
     mu_c = fd.mu_c_simulation if fd.mu_c_simulation is not None else fd.mu_c
     k = fd.sim_law_prefactor if fd.sim_law_prefactor is not None else 1.0
-    hi = np.nanmax(fd.mu_sim)
-    mu = np.linspace(mu_c + 1e-3 * (hi - mu_c), hi, 200)
-    ax.plot(
-        mu, k * mu / (mu - mu_c) ** 2, "k-", label=rf"$\mu(\mu-\mu_c)^{{-2}}$, $\mu_c$={mu_c:.3f}"
-    )
+    lo, hi = np.nanmin(fd.mu_sim), np.nanmax(fd.mu_sim)
+    mu = np.linspace(max(mu_c + 1e-3 * (hi - mu_c), lo), hi, 200)
+    ax.plot(mu, k * mu / (mu - mu_c) ** 2, "k-",
+            label=rf"${k:.3g}\,\mu(\mu-\mu_c)^{{-2}}$, $\mu_c$={mu_c:.3f}")  # fmt: skip
     ax.set_yscale("log")
-    ax.set_xlabel(r"$\mu$")
-    ax.set_ylabel(r"$\eta_r$")
-    ax.legend(fontsize="small")
+    ax.set_xlabel(r"$\mu = \sigma_{xy}/P$ (simulation)")
+    ax.set_ylabel(r"$\eta_r = \eta/\eta_0$ (simulation)")
+    ax.legend(
+        fontsize="x-small", title=r"points: simulation $\pm$ 1 s.e.", title_fontsize="x-small"
+    )
     return ax
 
 
 def plot_flow_curves(fd: FlowDiagram, ax: Any = None) -> Any:
     """Flow curves gamma_dot(sigma) of the theory (lines) and the simulation (points)."""
     ax = _axes(ax)
+    extra = [("-", "", "theory")]
+    if fd.gamma_dot_sim is not None:
+        extra.append(("none", "o", r"simulation $\pm$ 1 s.e."))
     for a, phi in enumerate(fd.phi):
         line = ax.plot(fd.gamma_dot_fine[a], fd.sigma_fine, "-", label=f"$\\phi$={phi:.3f}")
         if fd.gamma_dot_sim is not None:
-            ax.plot(fd.gamma_dot_sim[a], fd.sigma, "o", color=line[0].get_color())
+            # gamma_dot = sigma / eta_r: its relative error is eta_r's
+            rel = None if fd.eta_sim_err is None or fd.eta_sim is None else (
+                fd.eta_sim_err[a] / fd.eta_sim[a])  # fmt: skip
+            ax.errorbar(fd.gamma_dot_sim[a], fd.sigma, fmt="o", ms=4, capsize=2,
+                        xerr=None if rel is None else np.abs(fd.gamma_dot_sim[a] * rel),
+                        color=line[0].get_color())  # fmt: skip
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ax.set_ylim(float(fd.sigma_fine[0]), float(fd.sigma_fine[-1]))
     window = log_window(fd.gamma_dot_sim, fd.gamma_dot_fine)
     if window is not None:  # the theory's rate falls to zero where mu* reaches mu_c
         ax.set_xlim(*window)
     ax.set_xlabel(r"$\dot\gamma/\dot\gamma_0$")
     ax.set_ylabel(r"$\sigma_{xy}/\sigma_0$")
-    ax.legend(fontsize="small")
+    _legend(ax, extra)
     return ax
 
 
@@ -161,9 +205,10 @@ def plot_flow_diagram(fd: FlowDiagram, ax: Any = None) -> Any:
         pj, sj = np.meshgrid(fd.phi, fd.sigma, indexing="ij")
         ax.plot(pj[jam], sj[jam], "x", color="k", label=r"$\mu^* \leq \mu_c$")
     ax.set_yscale("log")
+    ax.set_ylim(float(fd.sigma_fine[0]), float(fd.sigma_fine[-1]))
     ax.set_xlabel(r"$\phi$")
     ax.set_ylabel(r"$\sigma_{xy}/\sigma_0$")
-    ax.legend(fontsize="small")
+    ax.legend(fontsize="x-small")
     return ax
 
 
@@ -178,8 +223,8 @@ def plot_mu_comparison(fd: FlowDiagram, ax: Any = None) -> Any:
                     label=f"$\\phi$={phi:.3f}")  # fmt: skip
     lo = float(np.nanmin([np.nanmin(fd.mu_sim), np.nanmin(fd.mu_star)]))
     hi = float(np.nanmax([np.nanmax(fd.mu_sim), np.nanmax(fd.mu_star)]))
-    ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
-    ax.set_xlabel(r"$\mu$ (simulation)")
+    ax.plot([lo, hi], [lo, hi], "k:", lw=0.8, label=r"$\mu^* = \mu$")
+    ax.set_xlabel(r"$\mu = \sigma_{xy}/P$ (simulation)")
     ax.set_ylabel(r"$\mu^*$ (theory)")
-    ax.legend(fontsize="small")
+    ax.legend(fontsize="x-small", title=r"$\pm$ 1 s.e.", title_fontsize="x-small")
     return ax

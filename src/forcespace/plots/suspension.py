@@ -22,10 +22,14 @@ def plot_rheology(trajectory: Any, ax: Any = None, **kw: Any) -> Any:
     """Relative viscosity eta_r against strain (log scale), with the equilibration mark."""
     ax = _axes(ax)
     rh = trajectory.rheology
+    kw.setdefault("label", "simulation")
     ax.semilogy(rh.strain, rh.eta_r, **kw)
-    ax.axvline(trajectory.params.equilibration_strain, color="0.6", ls="--", lw=0.8)
-    ax.set_xlabel("strain")
-    ax.set_ylabel(r"$\eta_r$")
+    ax.axvline(trajectory.params.equilibration_strain, color="0.6", ls="--", lw=0.8,
+               label="end of equilibration")  # fmt: skip
+    ax.set_xlim(float(np.min(rh.strain)), float(np.max(rh.strain)))
+    ax.set_xlabel(r"strain $\gamma$")
+    ax.set_ylabel(r"$\eta_r = \eta/\eta_0$")
+    ax.legend(fontsize="small")
     return ax
 
 
@@ -47,8 +51,22 @@ def plot_snapshot(snapshot: Any, ax: Any = None, *, max_width: float = 3.0) -> A
     ax.add_collection(
         LineCollection(np.stack((start, end), axis=1), linewidths=width, colors=colors)
     )
+    from matplotlib.lines import Line2D
+
     lx, ly = snapshot.box_size
     ax.set_xlim(-lx / 2, lx / 2)
     ax.set_ylim(-ly / 2, ly / 2)
     ax.set_aspect("equal")
+    ax.set_xlabel("$x/a$")
+    ax.set_ylabel("$y/a$")
+    ax.legend(
+        handles=[
+            Line2D([], [], color=(0.8, 0.1, 0.1), label="contact"),
+            Line2D([], [], color=(0.1, 0.3, 0.8), label="lubrication / repulsion"),
+        ],
+        title="width $\\propto |f|$",
+        loc="upper right",
+        fontsize="x-small",
+        title_fontsize="x-small",
+    )
     return ax

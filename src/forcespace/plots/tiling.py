@@ -11,6 +11,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection, PolyCollection
 
+from forcespace.plots.correlation import FORCE_UNIT
+
 __all__ = ["plot_force_network", "plot_tiling"]
 
 
@@ -115,11 +117,11 @@ def plot_tiling(
         box = np.array([[0, 0], gx, gx + gy, gy, [0, 0]]) + np.min(verts, axis=0)
         ax.plot(box[:, 0], box[:, 1], color="tab:red", lw=1.0, label=r"$\Gamma_x, \Gamma_y$")
         ax.legend(loc="upper right", fontsize="small")
-    ax.figure.colorbar(coll, ax=ax, label="tile area")
+    ax.figure.colorbar(coll, ax=ax, label=f"tile area [{FORCE_UNIT}$^2$]")
     ax.set_aspect("equal")
     ax.autoscale_view()
-    ax.set_xlabel("$h_x$")
-    ax.set_ylabel("$h_y$")
+    ax.set_xlabel(f"$h_x$ [{FORCE_UNIT}]")
+    ax.set_ylabel(f"$h_y$ [{FORCE_UNIT}]")
     return ax
 
 

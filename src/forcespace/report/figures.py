@@ -54,7 +54,12 @@ __all__ = [
 PAPER_EXAMPLES: tuple[tuple[float, float], ...] = ((0.76, 10.0), (0.79, 5.0), (0.80, 100.0))
 """State points the paper shows in detail (radial fit; MC series; calibration point)."""
 
-DPI = 90
+DPI = 200
+"""Resolution of the report's PNGs: a 5.2 x 3.9 in figure is 1040 x 780 px (print quality;
+the page shows it at half size, sharp on high-density screens)."""
+
+MAX_PNG_BYTES = 300_000
+"""A PNG larger than this (a noisy colour map) is stored with a 256-colour palette."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,19 +88,65 @@ class ReportFigure:
     params: str  # canonical JSON of the stage parameters (first point)
     paper: str = ""
     table: Table | None = None
+    caption: str = ""  # what the marks are, in the page's words ($...$ maths allowed)
+
+
+def point_title(point: StatePoint) -> str:
+    """A panel's title naming its state point, e.g. ``$\\phi$ = 0.76, $\\sigma/\\sigma_0$ = 10``."""
+    return rf"$\phi$ = {point.phi:g}, $\sigma/\sigma_0$ = {point.sigma:g}"
+
+
+def data_axes(fig: Any) -> list[Any]:
+    """The axes of ``fig`` that hold data (every axes but the colour bars)."""
+    return [ax for ax in fig.axes if getattr(ax, "_colorbar", None) is None]
+
+
+def _label_panels(fig: Any, titles: Sequence[str]) -> None:
+    """Give each data axes without a title the matching entry of ``titles`` (or the
+    only one, as the figure's title when several panels share one point)."""
+    axes = data_axes(fig)
+    if len(titles) == len(axes):
+        for ax, title in zip(axes, titles):
+            ax.set_title(
+                f"{title}; {ax.get_title()}" if ax.get_title() else title, fontsize="medium"
+            )
+    elif len(titles) == 1:
+        for ax in axes:
+            if not ax.get_title():
+                ax.set_title(titles[0], fontsize="medium")
+        if all(ax.get_title() != titles[0] for ax in axes):
+            fig.suptitle(titles[0], fontsize="medium")
 
 
 def render_png(draw: Callable[[Any], None], figsize: tuple[float, float] = (5.2, 3.9)) -> bytes:
-    """Run ``draw(fig)`` on a new Agg figure and return it as PNG bytes."""
+    """Run ``draw(fig)`` on a new Agg figure and return it as PNG bytes (:data:`DPI`)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
     draw(fig)
+    return _png(fig)
+
+
+def _png(fig: Any) -> bytes:
+    """``fig`` as PNG bytes at :data:`DPI`; palette-quantized above :data:`MAX_PNG_BYTES`.
+
+    Colour maps of noisy data compress badly at print resolution (a g2 map is about
+    0.8 MB in RGBA); 256 colours are as many as a matplotlib colormap holds, so the
+    quantized image loses nothing a reader sees.
+    """
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=DPI)
-    return buffer.getvalue()
+    png = buffer.getvalue()
+    if len(png) <= MAX_PNG_BYTES:
+        return png
+    from PIL import Image
+
+    image = Image.open(io.BytesIO(png)).convert("RGB").quantize(256)
+    out = io.BytesIO()
+    image.save(out, format="PNG", optimize=True)
+    return out.getvalue() if out.tell() < len(png) else png
 
 
 def representative_points(grid: Sequence[StatePoint]) -> tuple[StatePoint, ...]:
@@ -125,8 +176,8 @@ class Figure:
     one panel per sigma at the largest phi: ``plot(results_along_sigma, axes=...)``.
     ``needs(result)``, if given, returns why the figure does not apply to a result
     (``""`` if it does), e.g. a free-energy curve run without the mechanical route.
-    ``title`` and ``table(*arguments)`` replace the default title and the point's
-    summary table.
+    ``title`` and ``table(*arguments)`` replace the default title (:data:`HEADINGS`) and
+    the point's summary table; ``caption`` says what the marks are.
     """
 
     plot: Callable[..., Any]
@@ -138,6 +189,7 @@ class Figure:
     title: str = ""
     table: Callable[..., Table] | None = None
     size: tuple[float, float] = (5.2, 3.9)
+    caption: str = ""
 
     @property
     def name(self) -> str:
@@ -210,7 +262,6 @@ FIGURES: Mapping[str, tuple[Figure, ...]] = MappingProxyType(
                 sources=("correlate", "mc"),
                 select=_target_and_sampled,
                 panels=3,
-                title="g2 of the Monte Carlo vertex gas against the data",
                 table=_g2_comparison_table,
                 size=(11.0, 3.6),
             ),
@@ -236,8 +287,48 @@ FIGURES: Mapping[str, tuple[Figure, ...]] = MappingProxyType(
 key is a stage of :data:`forcespace.study.pipeline.PIPELINE` and draws every figure)."""
 
 
+HEADINGS: Mapping[str, str] = MappingProxyType(
+    {
+        "rheology": r"Viscosity $\eta_r$ against strain",
+        "snapshot": "Particles and pair forces (last snapshot)",
+        "force_network": "Force network (last snapshot; seed Fig. 1a)",
+        "tiling": "Force tiling (last frame; seed Fig. 1b)",
+        "g2_map": r"$g_2(\vec h)$ in force space (seed Fig. 2a)",
+        "g2_maps": r"$g_2(\vec h)$ across $\sigma$ (seed Fig. 2a)",
+        "lobe_profile": r"Angular profile of $g_2$ and the lobe angles",
+        "radial_fit": r"Radial $g_2(h)$ and the clustering fit (SI)",
+        "potential": r"Effective potential $\beta V(\vec h)$ (seed Fig. 2b)",
+        "potential_cuts": r"$\beta V$ along rays of $\vec h$",
+        "mu_histogram": r"Distribution of the Monte Carlo box parameter $\mu$",
+        "mu_trajectory": r"Monte Carlo trace of $\mu$",
+        "free_energy": r"Free energy $f(\mu)$ and its minimum $\mu^*$ (seed Fig. 3 inset)",
+        "mechanical": r"Mechanical route to $\mu^*$",
+        "convergence": r"Convergence of $\epsilon$ with the Monte Carlo length (SI)",
+        "epsilon": r"$\epsilon(\mu, N_v)$ (seed Fig. 3)",
+        "nv_scaling": r"$N_v^3$ scaling of $\epsilon$ (SI)",
+        "dst_condition": r"DST condition (seed Eq. 8; Fig. 4 inset)",
+        "eta_vs_mu": r"Viscosity against $\mu$ (SI)",
+        "flow_curves": r"Flow curves $\dot\gamma(\sigma)$",
+        "flow_diagram": r"DST flow diagram in $(\phi, \sigma)$",
+        "mu_comparison": r"$\mu^*$ (theory) against $\mu$ (simulation)",
+        "mu_star": r"$\mu^*(\phi, \sigma)$ (seed Fig. 4)",
+        "viscosity": r"Viscosity against shear stress (SI flow curves)",
+        "g2_comparison": r"$g_2$ of the Monte Carlo vertex gas against the data (seed Fig. 2c)",
+    }
+)
+"""A figure's heading by plot name (the page's title and, for a study-wide figure
+without one, the panel's title)."""
+
+FORCE_UNIT_NOTE = (
+    r"$h$ and $\Gamma$ are in the tiling's force unit $F_s$: the state point's pair forces "
+    r"divided by one constant, chosen so that the mean $\Gamma_{yy}$ of its frames is 15 "
+    "(TilingParams.scale = 'sigma_box', the paper's value; forcespace.tiling.build)."
+)
+"""What the force unit F_s on the force-space axes is (the tile and correlate sections)."""
+
+
 def _title(name: str) -> str:
-    return name.removeprefix("plot_").replace("_", " ")
+    return HEADINGS.get(name, name.removeprefix("plot_").replace("_", " "))
 
 
 TABLE_STAGE: dict[str, str] = {"simulate": "summarize", "potential": "correlate"}
@@ -258,12 +349,17 @@ def _point_table(summary: StudySummary, stage: str, k: int) -> Table | None:
     return Table(("quantity", "value", "error", "unit", "paper"), tuple(rows))
 
 
-def _render(figure: Figure, arguments: tuple[Any, ...], n_panels: int) -> bytes:
+def _render(
+    figure: Figure, arguments: tuple[Any, ...], n_panels: int, titles: Sequence[str]
+) -> bytes:
+    """The figure drawn with every panel titled: ``titles`` one per panel, or one for all."""
+
     def draw(fig: Any) -> None:
         if n_panels:
             figure.plot(*arguments, axes=fig.subplots(1, n_panels, squeeze=False)[0])
         else:
             figure.plot(*arguments, ax=fig.add_subplot())
+        _label_panels(fig, titles)
 
     return render_png(draw, figure.size)
 
@@ -322,13 +418,15 @@ def _point_figure(
         if reason:
             return f"{stage}.plot_{figure.name}{where}: not drawn ({reason})"
     arguments = loaded if figure.select is None else figure.select(*loaded)
-    png = _render(figure, arguments, figure.panels)
+    heading = figure.title or _title(figure.name)
+    png = _render(
+        figure, arguments, figure.panels, (heading if point is None else point_title(point),)
+    )
     if figure.table is not None:
         table = figure.table(*arguments)
     else:
         table = None if point is None else _point_table(summary, stage, results.grid.index(point))
-    label = "" if point is None else f" ({point.label})"
-    title = f"{figure.title}{label}" if figure.title else f"{stage}: {_title(figure.name)}{label}"
+    title = heading if point is None else f"{heading}, at {point_title(point)}"
     return ReportFigure(
         id=_slug(f"{stage}_{figure.name}{'' if point is None else f'_{point.label}'}"),
         title=title,
@@ -339,6 +437,7 @@ def _point_figure(
         params=results.task(stage, point).params.canonical_json(),
         paper=PAPER_TEXT.get(figure.name, ""),
         table=table,
+        caption=figure.caption,
     )
 
 
@@ -352,7 +451,10 @@ def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> Repor
         return f"{stage}.plot_{figure.name}: result missing ({', '.join(absent)})"
     loaded = [results.load(stage, p) for p in points]
     png = _render(
-        dataclasses.replace(figure, size=(3.6 * len(loaded) + 0.6, 3.4)), (loaded,), len(loaded)
+        dataclasses.replace(figure, size=(3.6 * len(loaded) + 0.6, 3.4)),
+        (loaded,),
+        len(loaded),
+        [point_title(p) for p in points],
     )
     keys = tuple(t.key for t in tasks)
     table = Table(
@@ -361,8 +463,12 @@ def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> Repor
     )
     return ReportFigure(
         id=_slug(f"{stage}_{figure.name}_phi{phi:g}"),
-        title=f"{stage}: {_title(figure.name)} at phi = {phi:g}, sigma = "
-        + ", ".join(f"{p.sigma:g}" for p in points),
+        title=f"{figure.title or _title(figure.name)}, at $\\phi$ = {phi:g} (the grid's "
+        r"largest), $\sigma/\sigma_0$ = " + ", ".join(f"{p.sigma:g}" for p in points),
+        caption=figure.caption
+        or "One colour scale for all panels, centred on $g_2$ = 1 (red: more vertex pairs "
+        "than an ideal gas, blue: fewer); the clustering peak at $h$ = 0 saturates it. "
+        + FORCE_UNIT_NOTE,
         section=stage,
         png=png,
         stage=stage,

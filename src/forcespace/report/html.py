@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from forcespace.report.figures import ReportFigure, Table
+from forcespace.report.mathtext import math_html, math_text
 
 __all__ = ["format_value", "render_html"]
 
@@ -25,6 +26,7 @@ h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;margin-top:2em}
 figure{display:inline-block;vertical-align:top;width:520px;margin:0 1em 2em 0}
 figure img{width:100%;border:1px solid #ddd}
 figcaption{font-size:.85em}
+.file{color:#777}
 .paper{background:#fff7e0;border-left:3px solid #e0a800;padding:.3em .6em;margin:.4em 0}
 table{border-collapse:collapse;font-size:.8em;margin:.4em 0}
 td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
@@ -36,7 +38,8 @@ td.flag{color:#b00000;background:#ffe5e5;font-weight:600}
 
 
 def format_value(value: Any) -> str:
-    """A table cell: floats to 6 significant digits, NaN as an empty cell."""
+    """A table cell: floats to 6 significant digits, NaN as an empty cell, text with its
+    ``$...$`` maths rendered (:func:`~forcespace.report.mathtext.math_html`)."""
     if isinstance(value, bool):
         return str(value)
     if isinstance(value, float) or hasattr(value, "dtype"):
@@ -47,7 +50,7 @@ def format_value(value: Any) -> str:
         if math.isnan(x):
             return ""
         return f"{x:.6g}"
-    return html.escape(str(value))
+    return math_html(str(value))
 
 
 def _cell(value: Any, flagged: bool) -> str:
@@ -60,7 +63,7 @@ def _cell(value: Any, flagged: bool) -> str:
 
 def _table(table: Table) -> str:
     """One table; cells in ``table.flagged`` get ``class="flag"`` (shown in red)."""
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in table.columns)
+    head = "".join(f"<th>{math_html(c)}</th>" for c in table.columns)
     flagged = getattr(table, "flagged", frozenset())
     body = "".join(
         "<tr>" + "".join(_cell(v, (i, j) in flagged) for j, v in enumerate(row)) + "</tr>"
@@ -72,14 +75,16 @@ def _table(table: Table) -> str:
 def _figure(fig: ReportFigure) -> str:
     data = base64.b64encode(fig.png).decode("ascii")
     file = f"figures/{fig.id}.png"
-    paper = f'<div class="paper">{html.escape(fig.paper)}</div>' if fig.paper else ""
+    paper = f'<div class="paper">{math_html(fig.paper)}</div>' if fig.paper else ""
+    caption = f" {math_html(fig.caption)}" if fig.caption else ""
     table = _table(fig.table) if fig.table is not None else ""
     keys = ", ".join(html.escape(k[:16]) for k in fig.keys)
     return (
         f'<figure id="{html.escape(fig.id)}">'
-        f'<img src="data:image/png;base64,{data}" alt="{html.escape(fig.title)}" '
+        f'<img src="data:image/png;base64,{data}" alt="{html.escape(math_text(fig.title))}" '
         f'data-file="{html.escape(file)}">'
-        f"<figcaption><b>{html.escape(fig.title)}</b> ({html.escape(file)}){paper}"
+        f"<figcaption><b>{math_html(fig.title)}</b>{caption} "
+        f'<span class="file">({html.escape(file)})</span>{paper}'
         f"<details><summary>provenance: stage {html.escape(fig.stage)}, results {keys}</summary>"
         f"<pre>{html.escape(fig.params)}</pre><p>full keys: "
         f"{'<br>'.join(html.escape(k) for k in fig.keys)}</p></details>"
@@ -111,24 +116,26 @@ def render_html(
         f"<h1>{html.escape(title)}</h1>",
         "<p>Figures regenerated from this study's own results, each beside the paper's "
         "corresponding value where the paper gives one (Thomas, Ramola, Singh, Mari, Morris, "
-        "Chakraborty; METHODS.md section 8).</p>",
+        "Chakraborty, 'Microscopic origin of frictional rheology in dense suspensions: "
+        "correlations in force space', Phys. Rev. Lett. 121, 128002 (2018), main text and "
+        "Supplemental Material).</p>",
         _table(overview),
     ]
-    parts.extend(f"<p>{html.escape(n)}</p>" for n in notes)
+    parts.extend(f"<p>{math_html(n)}</p>" for n in notes)
     if comparison is not None:
         parts.append("<h2>This study against the paper</h2>")
         parts.append(_table(comparison))
     for heading, intro, table in tables:
-        parts.append(f"<h2>{html.escape(heading)}</h2>")
+        parts.append(f"<h2>{math_html(heading)}</h2>")
         if intro:
-            parts.append(f"<p>{html.escape(intro)}</p>")
+            parts.append(f"<p>{math_html(intro)}</p>")
         parts.append(_table(table))
     for heading, intro, figures in sections:
         if not figures:
             continue
-        parts.append(f"<h2>{html.escape(heading)}</h2>")
+        parts.append(f"<h2>{math_html(heading)}</h2>")
         if intro:
-            parts.append(f"<p>{html.escape(intro)}</p>")
+            parts.append(f"<p>{math_html(intro)}</p>")
         parts.extend(_figure(f) for f in figures)
     if skipped:
         parts.append("<h2>Figures not drawn</h2><ul>")
