@@ -152,6 +152,30 @@ def test_run_bad_study_is_one_line(tmp_path, toy_pipeline, capsys) -> None:
     assert main(["run", str(study), "--point", "5", "--root", str(tmp_path)]) == 2
 
 
+@pytest.mark.parametrize("flag", ["--sigma-box", "--sigma"])
+def test_mc_takes_sigma_box_from_its_params_file_and_the_flag_wins(
+    tmp_path, capsys, flag: str
+) -> None:
+    """``[mc] sigma_box`` (the documented key of the field sigma) in --params, then the
+    flag (``--sigma`` still read), which overrides it (issue 15 item 4)."""
+    import json
+
+    from forcespace.montecarlo.sample import MonteCarloRun
+
+    params = tmp_path / "mc.toml"
+    params.write_text(
+        "[mc]\nsigma_box = 10.0\nn_vertices = 8\nn_sweeps = 2\nn_tune_sweeps = 0\n"
+        "record_every = 1\nn_saved_frames = 1\nmu_init = 0.5\n"
+    )
+    out = tmp_path / "mc.h5"
+    argv = ["mc", "zero", "-o", str(out), "--params", str(params), "--no-progress"]
+    assert main(argv) == 0
+    assert json.loads(MonteCarloRun.load(out).provenance.params)["sigma"] == 10.0
+    assert main([*argv, flag, "12", "--force"]) == 0
+    assert json.loads(MonteCarloRun.load(out).provenance.params)["sigma"] == 12.0
+    capsys.readouterr()
+
+
 def test_ruff_is_clean() -> None:
     ruff = shutil.which("ruff", path=str(Path(sys.executable).parent)) or shutil.which("ruff")
     if ruff is None:

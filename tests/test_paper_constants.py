@@ -12,6 +12,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -143,3 +144,48 @@ def test_the_papers_literals_are_written_only_in_forcespace_paper() -> None:
             if (rel, value) not in NOT_MOVED:
                 stray.append(f"{rel}: {value!r}")
     assert not stray, f"the paper's numbers written outside forcespace.paper: {stray}"
+
+
+# --- sigma_box: one name for the tiling-box stress ------------------------------------
+# The field stays ``sigma`` in MonteCarloParams and FreeEnergyParams: its name is in the
+# canonical JSON that every content key hashes, so a rename would rename every mc,
+# freeenergy, paper_route, calibrate and rheology result. ``sigma_box`` is the key that
+# study files and flags document (Params.ALIASES); ``sigma`` is still read.
+
+
+@pytest.mark.parametrize("cls", [MonteCarloParams, FreeEnergyParams])
+def test_sigma_box_is_the_documented_key_and_the_content_key_is_unchanged(cls: type) -> None:
+    assert cls.documented_key("sigma") == "sigma_box"
+    by_alias = cls.from_mapping({"sigma_box": 12.0})
+    assert by_alias.sigma == 12.0
+    assert by_alias.canonical_json() == cls.from_mapping({"sigma": 12.0}).canonical_json()
+    assert '"sigma":12.0' in by_alias.canonical_json()  # the field's name, as before
+    assert "sigma_box" not in by_alias.canonical_json()
+
+
+def test_a_study_table_takes_sigma_box() -> None:
+    from forcespace.study.config import study_from_mapping
+
+    grid = {"phi": [0.78], "sigma": [10]}
+    new = study_from_mapping({"grid": grid, "mc": {"sigma_box": 12}, "freeenergy": {}})
+    old = study_from_mapping({"grid": grid, "mc": {"sigma": 12}})
+    assert new.params["mc"].sigma == 12.0
+    assert new.params["mc"].canonical_json() == old.params["mc"].canonical_json()
+    assert new.params["freeenergy"].sigma == paper.SIGMA_BOX
+    assert new.params["tile"].sigma_box == paper.SIGMA_BOX
+
+
+@pytest.mark.parametrize(
+    ("table", "message"),
+    [
+        ({"sigma_box": 12, "sigma": 15}, "mc.sigma_box and mc.sigma name one parameter"),
+        ({"sigma_bx": 12}, "unknown key mc.sigma_bx (did you mean sigma_box?)"),
+        ({"sigma_box": "x"}, "mc.sigma_box must be a number"),
+    ],
+)
+def test_a_study_table_says_sigma_box(table: dict, message: str) -> None:
+    from forcespace.errors import ParameterError
+    from forcespace.study.config import study_from_mapping
+
+    with pytest.raises(ParameterError, match=re.escape(message)):
+        study_from_mapping({"grid": {"phi": [0.78], "sigma": [10]}, "mc": table})

@@ -7,6 +7,13 @@ exist. :meth:`Params.from_mapping` builds one from a TOML table, rejecting unkno
 keys and wrong types with a message that names the key; ranges are checked by the
 helpers below, whose messages name the parameter and its allowed range.
 
+A class may accept another key for a field (``ALIASES``, key -> field): the documented
+name where the field keeps an older one, because a field's name is part of the content
+key of every result computed with it (:meth:`Params.canonical_json`), so renaming it
+would rename them all. The tiling-box stress is ``sigma_box`` in every table, the field
+``sigma`` of the Monte Carlo and free-energy parameters included (there ``sigma`` is
+still accepted; it is not the imposed shear stress sigma_xy of the grid).
+
 >>> from dataclasses import dataclass
 >>> @dataclass(frozen=True)
 ... class Demo(Params):
@@ -42,6 +49,9 @@ class Params:
     STAGE: ClassVar[str] = ""
     NON_FINITE_OK: ClassVar[frozenset[str]] = frozenset()
     """Fields that may hold inf or NaN (none by default: every float must be finite)."""
+    ALIASES: ClassVar[Mapping[str, str]] = {}
+    """Other keys :meth:`from_mapping` accepts for a field, ``{key: field}``: the
+    documented name of a field that keeps an older name for its content key."""
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
@@ -68,18 +78,56 @@ class Params:
     def from_mapping(cls, mapping: Mapping[str, Any], context: str = "") -> Self:
         """Build from a mapping (e.g. a TOML table), checking keys and types.
 
-        ``context`` prefixes key names in error messages (e.g. ``"simulate."``).
+        ``context`` prefixes key names in error messages (e.g. ``"simulate."``). A key
+        of ``ALIASES`` stands for its field (:meth:`resolve_aliases`).
         """
+        mapping = cls.resolve_aliases(mapping, context)
         hints = typing.get_type_hints(cls)
         fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
         unknown = sorted(set(mapping) - set(fields))
         if unknown:
-            allowed = ", ".join(sorted(fields))
+            allowed = ", ".join(sorted(cls.documented_key(name) for name in fields))
             raise ParameterError(f"unknown key {context}{unknown[0]!s}; allowed keys: {allowed}")
         values: dict[str, Any] = {}
         for name, raw in mapping.items():
-            values[name] = _coerce(f"{context}{name}", raw, hints[name])
+            values[name] = _coerce(f"{context}{cls.documented_key(name)}", raw, hints[name])
         return cls(**values)
+
+    @classmethod
+    def resolve_aliases(cls, mapping: Mapping[str, Any], context: str = "") -> dict[str, Any]:
+        """``mapping`` with each key of ``ALIASES`` replaced by its field's name.
+
+        Refuses a mapping that gives both names of one field.
+
+        >>> from forcespace.montecarlo.sample import MonteCarloParams
+        >>> MonteCarloParams.resolve_aliases({"sigma_box": 12.0, "n_sweeps": 5})
+        {'n_sweeps': 5, 'sigma': 12.0}
+        >>> MonteCarloParams.from_mapping({"sigma_box": 12.0}).sigma
+        12.0
+        >>> MonteCarloParams.resolve_aliases({"sigma_box": 12.0, "sigma": 15.0}, "mc.")
+        Traceback (most recent call last):
+        ...
+        forcespace.errors.ParameterError: mc.sigma_box and mc.sigma name one parameter: give one
+        """
+        resolved = dict(mapping)
+        for key, field in cls.ALIASES.items():
+            if key in resolved:
+                if field in resolved:
+                    raise ParameterError(
+                        f"{context}{key} and {context}{field} name one parameter: give one"
+                    )
+                resolved[field] = resolved.pop(key)
+        return resolved
+
+    @classmethod
+    def documented_key(cls, field: str) -> str:
+        """The key a study file and the CLI document for ``field``: its alias if it has one.
+
+        >>> from forcespace.freeenergy.curve import FreeEnergyParams
+        >>> FreeEnergyParams.documented_key("sigma"), FreeEnergyParams.documented_key("n_v")
+        ('sigma_box', 'n_v')
+        """
+        return next((key for key, name in cls.ALIASES.items() if name == field), field)
 
 
 def _plain(value: Any) -> Any:

@@ -67,14 +67,25 @@ def add_param_flag(
 ) -> argparse.Action:
     """Add ``--NAME`` (underscores as dashes) for field ``name`` of ``cls``.
 
-    Its value lands in ``args.<name>``, None unless given, so the field's default
-    applies; ``kwargs`` go to :meth:`argparse.ArgumentParser.add_argument` (``type``,
-    ``choices``, ``metavar``).
+    NAME is the field's documented key (:meth:`~forcespace.params.Params.documented_key`:
+    ``--sigma-box`` for the field ``sigma`` of the Monte Carlo and free-energy
+    parameters), and a field with an alias also takes its own name, not shown in the
+    help (``--sigma``). Its value lands in ``args.<name>``, None unless given, so the
+    field's default applies; ``kwargs`` go to
+    :meth:`argparse.ArgumentParser.add_argument` (``type``, ``choices``, ``metavar``).
     """
-    return parser.add_argument(
-        "--" + name.replace("_", "-"),
-        dest=name,
-        default=None,
-        help=param_help(cls, name, text, none=none),
-        **kwargs,
+    key = cls.documented_key(name)
+    if key != name:
+        kwargs.setdefault("metavar", None if "choices" in kwargs else key.upper())
+    action = parser.add_argument(
+        _option(key), dest=name, default=None, help=param_help(cls, name, text, none=none), **kwargs
     )
+    if key != name:  # the field's own name, an undocumented alias of the option
+        parser.add_argument(
+            _option(name), dest=name, default=None, help=argparse.SUPPRESS, **kwargs
+        )
+    return action
+
+
+def _option(key: str) -> str:
+    return "--" + key.replace("_", "-")

@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_param_flag(parser, P, "calibrate_with", "estimator of the fit: mechanical | npt | paper")
     add_param_flag(parser, P, "estimators", "comma list of mechanical, npt, paper")
-    add_param_flag(parser, P, "sigma", "Gamma_yy of the tiling box", type=float)
+    add_param_flag(parser, P, "sigma", "Gamma_yy = -Gamma_xx of the tiling box", type=float)
     add_param_flag(parser, P, "n_sweeps", "NVT sweeps per node", type=int)
     add_param_flag(parser, P, "npt_sweeps", "NPT sweeps", type=int)
     add_param_flag(parser, P, "seed", "random seed", type=int)
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.progress import tqdm_progress
 
     refuse_overwrite(args.output, args.force)
-    table = read_stage_table(args.params, "freeenergy")
+    table = FreeEnergyParams.resolve_aliases(read_stage_table(args.params, "freeenergy"))
     for flag in _FLAGS:
         value = getattr(args, flag)
         if value is not None:

@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_param_flag(parser, P, "ensemble", "npt or nvt", choices=("npt", "nvt"))
     add_param_flag(parser, P, "mu_init", "initial / fixed mu", type=float)
     add_param_flag(parser, P, "f_p_star", "f_p*", type=float)
-    add_param_flag(parser, P, "sigma", "Gamma_yy of the tiling box", type=float)
+    add_param_flag(parser, P, "sigma", "Gamma_yy = -Gamma_xx of the tiling box", type=float)
     add_param_flag(parser, P, "n_sweeps", "production sweeps", type=int)
     add_param_flag(parser, P, "n_tune_sweeps", "tuning sweeps", type=int)
     add_param_flag(
@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     from forcespace.progress import tqdm_progress
 
     refuse_overwrite(args.output, args.force)
-    mapping = read_stage_table(args.params, "mc", "montecarlo")
+    mapping = MonteCarloParams.resolve_aliases(read_stage_table(args.params, "mc", "montecarlo"))
     mapping.update({k: getattr(args, k) for k in _FLAGS if getattr(args, k) is not None})
     params = MonteCarloParams.from_mapping(mapping)
     check_output(args.output)

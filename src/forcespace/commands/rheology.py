@@ -19,18 +19,16 @@ HELP = "viscosity, flow curves and the DST flow diagram from a grid of mu*(phi, 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace rheology``."""
-    from forcespace.commands._flags import field_default, param_help, shown
+    from forcespace.commands._flags import add_param_flag, field_default, shown
     from forcespace.commands._overwrite import add_force_argument
     from forcespace.rheology.diagram import RheologyParams as P
 
     parser.add_argument("grid", type=Path, help="state-point grid (.csv or .npz)")
     parser.add_argument("-o", "--output", type=Path, required=True, help="result file (.h5)")
     add_force_argument(parser)
-    parser.add_argument("--law", help=param_help(P, "law", "power (seed Eq. 7) | boyer"))
-    parser.add_argument(
-        "--mu-c", type=float, help=param_help(P, "mu_c", "mu_c", none="mu*(mu_c_phi, mu_c_sigma)")
-    )
-    parser.add_argument("--interpolant", help=param_help(P, "interpolant", "pchip | spline"))
+    add_param_flag(parser, P, "law", "power (seed Eq. 7) | boyer")
+    add_param_flag(parser, P, "mu_c", "mu_c", type=float, none="mu*(mu_c_phi, mu_c_sigma)")
+    add_param_flag(parser, P, "interpolant", "pchip | spline")
     parser.add_argument(
         "--no-wyart-cates",
         action="store_true",

@@ -27,6 +27,10 @@ if TYPE_CHECKING:
 NAME = "simulate"
 HELP = "shear a 2D dense suspension (LF_DEM model) and record snapshots"
 
+_TEXTS = {  # the options' help where the bare default is not enough
+    "sigma": "imposed shear stress sigma_xy [sigma0] (not the tiling box's sigma_box)",
+}
+
 
 def _fields() -> list[dataclasses.Field]:
     from forcespace.suspension.params import SuspensionParams
@@ -47,6 +51,7 @@ def _option_type(tp: Any) -> Any:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """One option per SuspensionParams field, plus output, config, checkpoint and GSD."""
+    from forcespace.commands._flags import field_default, param_help, shown
     from forcespace.commands._overwrite import add_force_argument
     from forcespace.suspension.params import SuspensionParams
 
@@ -68,7 +73,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             type=_option_type(tp),
             choices=choices,
             default=None,
-            help=f"default {f.default!r}",
+            help=param_help(SuspensionParams, f.name, _TEXTS[f.name])
+            if f.name in _TEXTS
+            else f"default {shown(field_default(SuspensionParams, f.name))}",
         )
 
 

@@ -36,6 +36,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+from collections.abc import Mapping
 from typing import ClassVar, Literal
 
 import numpy as np
@@ -82,6 +83,9 @@ class FreeEnergyParams(Params):
     """Parameters of stage 6 (defaults: the seed and METHODS.md 00 decisions 10-13)."""
 
     STAGE: ClassVar[str] = "freeenergy"
+    # sigma_box is the documented key of sigma (the field keeps its name: it is in the
+    # content keys of results; forcespace.params)
+    ALIASES: ClassVar[Mapping[str, str]] = {"sigma_box": "sigma"}
 
     sigma: float = paper.SIGMA_BOX  # sigma_box = Gamma_yy = -Gamma_xx of the box [force units]
     n_v: int = paper.N_V  # physical number of vertices N_v

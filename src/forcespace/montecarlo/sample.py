@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from typing import ClassVar, Literal
 
 import numpy as np
@@ -91,6 +92,9 @@ class MonteCarloParams(Params):
     """Parameters of a vertex-gas Monte Carlo run (METHODS.md 5.3, decisions 10-11)."""
 
     STAGE = "montecarlo"
+    # sigma_box is the documented key of sigma (the field keeps its name: it is in the
+    # content keys of results; forcespace.params)
+    ALIASES: ClassVar[Mapping[str, str]] = {"sigma_box": "sigma"}
 
     n_vertices: int = paper.N_V  # N_v
     sigma: float = paper.SIGMA_BOX  # sigma_box = Gamma_yy = -Gamma_xx [force units]

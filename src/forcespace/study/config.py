@@ -213,14 +213,16 @@ def _build_params(
     cls: type[Params], table: str, raw: Mapping[str, Any], grid: tuple[StatePoint, ...]
 ) -> Params:
     """Base parameters of one table, validated at every state point if they take one."""
+    raw = cls.resolve_aliases(raw, f"{table}.")  # e.g. [mc] sigma_box, the field sigma
     settable = {f.name for f in dataclasses.fields(cls) if f.init}
     if _takes_point(cls):
         settable -= set(POINT_FIELDS)
     unknown = sorted(set(raw) - settable - set(POINT_FIELDS))
     if unknown:
-        close = difflib.get_close_matches(unknown[0], sorted(settable), n=1)
+        documented = sorted(cls.documented_key(name) for name in settable)
+        close = difflib.get_close_matches(unknown[0], documented, n=1)
         hint = f" (did you mean {close[0]}?)" if close else ""
-        allowed = ", ".join(sorted(settable))
+        allowed = ", ".join(documented)
         raise ParameterError(f"unknown key {table}.{unknown[0]}{hint}; allowed keys: {allowed}")
     if not _takes_point(cls):
         return cls.from_mapping(raw, context=f"{table}.")
