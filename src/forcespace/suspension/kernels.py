@@ -263,3 +263,92 @@ def affine_rhs(pos, radii, ly, form):  # pragma: no cover - compiled
     res = resistive_forces(zero, 1.0, ly, form)
     b += gather(n, form.pair_i, form.pair_j, res.force, res.torque)
     return b
+
+
+# --- LF_DEM's lubrication choices (SuspensionParams.lubrication_distance, lubrication_stress) --
+
+
+@njit(cache=True)
+def contact_distance_forms(coef, gap, radii, pair_i, pair_j, free, delta, tangential):
+    """A copy of ``coef`` with the ``free`` pairs' forms evaluated at r = a1 + a2.
+
+    :func:`forcespace.suspension.laws.lubrication_form` at the contact distance: the same
+    X, A, B, C functions of the gap (c_N = 1/(xi + delta), c_L = ln c_N), but the lever
+    arms c_k = a_k, so that the form's tangential and rotational couplings are Jeffrey &
+    Onishi's at-contact tensors (J&O 1984 eqs. 1.6; LF_DEM's resistance matrix). Such a
+    form is not invariant under a rigid rotation of a pair at r > a1 + a2, so it must act
+    on non-affine velocities (step.py does this through the strain drive).
+    """
+    out = coef.copy()
+    for k in range(coef.shape[0]):
+        if not free[k]:
+            continue
+        a1 = radii[pair_i[k]]
+        a2 = radii[pair_j[k]]
+        c_n = 1.0 / (gap[k] + delta)
+        c_l = math.log(c_n) if c_n > 1.0 else 0.0
+        x, aa, bb, cc, c1, c2 = lubrication_form(a1, a2, a1 + a2, c_n, c_l, tangential)
+        out[k, 0] = x
+        out[k, 1] = aa
+        out[k, 2] = bb
+        out[k, 3] = cc
+        out[k, 4] = c1
+        out[k, 5] = c2
+    return out
+
+
+@njit(cache=True)
+def strain_drive(coef, normal, distance, mask):  # pragma: no cover - compiled
+    """Forces (E, 2) by i on j and torques (E, 2) on (i, j) of the unit-rate strain drive.
+
+    The pair form's resistive force when pair k moves apart with the pure strain of
+    simple shear at separation ``distance[k]`` (E_xy = 1/2, no rotation):
+    v_n = d n.E.n = d n_x n_y, v_s = d t.E.n = d (n_x^2 - n_y^2)/2, v_q = 0. At
+    d = |r| and the form at r, this is the pair force of the affine flow (the form vanishes
+    on the affine rotation); at d = a1 + a2 and the form at a1 + a2 it is Jeffrey & Onishi's
+    G~:E force and H~:E torques (the identities in forcespace.suspension.laws), LF_DEM's
+    R_FE:E.
+    """
+    e = coef.shape[0]
+    force = np.zeros((e, 2))
+    torque = np.zeros((e, 2))
+    for k in range(e):
+        if not mask[k]:
+            continue
+        nx = normal[k, 0]
+        ny = normal[k, 1]
+        d = distance[k]
+        vn = d * nx * ny
+        vs = d * 0.5 * (nx * nx - ny * ny)
+        ft = coef[k, 1] * vs
+        force[k, 0] = -coef[k, 0] * vn * nx + ft * ny
+        force[k, 1] = -coef[k, 0] * vn * ny - ft * nx
+        torque[k, 0] = coef[k, 4] * ft + coef[k, 2] * vs
+        torque[k, 1] = coef[k, 5] * ft - coef[k, 2] * vs
+    return force, torque
+
+
+def unit_affine_velocity(positions: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """(3N,) the imposed flow at unit rate: U_inf = (y, 0), Omega_inf = -1/2 [gamma_dot0 a]."""
+    n = radii.shape[0]
+    u = np.zeros(3 * n)
+    u[0::3] = positions[:, 1]
+    u[2::3] = -0.5
+    return u
+
+
+def stresslet_forces(
+    u_na: np.ndarray, rate: float, ly: float, form0: PairForm, radii_sum: np.ndarray
+) -> np.ndarray:
+    """(E, 2) the pair forces f^JO by i on j whose dipole (a1 + a2) n (x) f^JO is J&O's stresslet.
+
+    ``u_na`` (3N,) non-affine velocities (U - rate U_inf-hat, Omega - rate Omega_inf-hat),
+    ``form0`` the pair forms at the contact distance (:func:`contact_distance_forms`) with
+    ``active`` the pairs to include, ``radii_sum`` (E,) a1 + a2: f^JO = -R(a1 + a2) V +
+    rate G~:E (laws, block comment). The stress of pair k is -(1/A) sym((a1 + a2) n (x)
+    f^JO_k), as :func:`virial` of the branch vectors (a1 + a2) n.
+    """
+    f = resistive_forces(u_na, 0.0, ly, form0).force
+    if rate != 0.0:
+        f = f + rate * strain_drive(form0.coef, form0.normal, radii_sum, form0.active)[0]
+    return f

@@ -92,6 +92,29 @@ class SuspensionParams(Params):
     # dt < ~2 A/(k abar) that the explicit springs put on the step; step.py)
     springs: Literal["explicit", "implicit"] = "explicit"
     checkpoint_interval: float = 0.5  # strain between checkpoints (when a path is given)
+    # Two lubrication choices where forcespace and LF_DEM differ (issue 17, item 5b;
+    # docs/lfdem.md "forcespace's model against LF_DEM's"). Defaults: forcespace's own.
+    # lubrication_stress: the stress of a non-contact pair, "dipole" -sym(r (x) f)/A of
+    # the pair force at the centre distance r, or "stresslet" Jeffrey & Onishi's (1984)
+    # leading stresslet S = -G~ V - H~ W + M:E of the non-affine velocities (LF_DEM's),
+    # which equals the dipole of its pair force at a1 + a2 (laws.py). Contacts: dipole.
+    lubrication_stress: Literal["dipole", "stresslet"] = "dipole"
+    # lubrication_distance: where a non-contact pair's lubrication geometry is taken.
+    # "centre": at r, the form invariant under rigid motion of the pair at every gap, so
+    # the affine drive is that of the relative velocity gamma_dot r E.n; "radii_sum": at
+    # a1 + a2, J&O's at-contact tensors as LF_DEM uses them (the strain drive G~:E, H~:E
+    # at a1 + a2 and the lever arms a_k acting on non-affine velocities).
+    lubrication_distance: Literal["centre", "radii_sum"] = "centre"
+
+    #: Fields added after results were keyed, each with the value that reproduces the
+    #: behaviour from before it existed: :meth:`to_dict` (so every content key and the
+    #: stored canonical JSON) leaves such a field out while it holds that value and that
+    #: value is its default, so adding the field changed no key. A field whose default
+    #: changes is always written.
+    KEY_NEUTRAL: ClassVar[dict[str, object]] = {
+        "lubrication_stress": "dipole",
+        "lubrication_distance": "centre",
+    }
 
     def validate(self) -> None:
         """Check every field; messages name the parameter and its allowed range."""
@@ -130,6 +153,23 @@ class SuspensionParams(Params):
         require_choice("integrator", self.integrator, ("euler", "predictor_corrector"))
         require_choice("springs", self.springs, ("explicit", "implicit"))
         require_positive("checkpoint_interval", self.checkpoint_interval)
+        require_choice("lubrication_stress", self.lubrication_stress, ("dipole", "stresslet"))
+        require_choice("lubrication_distance", self.lubrication_distance, ("centre", "radii_sum"))
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-data view without the :attr:`KEY_NEUTRAL` fields at their old value.
+
+        >>> "lubrication_stress" in SuspensionParams().to_dict()
+        False
+        >>> SuspensionParams(lubrication_stress="stresslet").to_dict()["lubrication_stress"]
+        'stresslet'
+        """
+        data = super().to_dict()
+        defaults = {f.name: f.default for f in dataclasses.fields(self)}
+        for name, old in self.KEY_NEUTRAL.items():
+            if data.get(name) == old and defaults[name] == old:
+                del data[name]
+        return data
 
     @property
     def stress_controlled(self) -> bool:

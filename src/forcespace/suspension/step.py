@@ -74,6 +74,8 @@ class Model:
     disp_max: float
     skin: float
     implicit_springs: bool = False
+    stresslet: bool = False  # lubrication_stress == "stresslet"
+    radii_sum: bool = False  # lubrication_distance == "radii_sum"
 
     @classmethod
     def from_params(cls, p: SuspensionParams) -> Model:
@@ -93,6 +95,8 @@ class Model:
             disp_max=p.disp_max,
             skin=p.skin,
             implicit_springs=p.springs == "implicit",
+            stresslet=p.lubrication_stress == "stresslet",
+            radii_sum=p.lubrication_distance == "radii_sum",
         )
 
     def pair_law(self) -> PairLaw:
@@ -155,6 +159,9 @@ class Evaluation:
     stress: dict  # part -> (xx, xy, yy) [F0/a^2]
     residual: float  # max |R U - F| / max |F|
     max_overlap: float  # largest -h [a]
+    # sigma_H: the rate-proportional stress at unit rate, solvent included (xx, xy, yy)
+    # [F0/a^2]; its xy part over SIGMA0 is the hydrodynamic relative viscosity
+    stress_unit_rate: np.ndarray
 
 
 def build_pairs(
@@ -253,22 +260,34 @@ class Engine:
             kernels.add_spring_stiffness(
                 coef, cstate, state.radii, state.pair_i, state.pair_j, m.kn * dt_s, m.kt * dt_s
             )
+        lub = _LubricationChoices(state, m, terms) if m.radii_sum or m.stresslet else None
+        if m.radii_sum:
+            coef = lub.forms_at_contact(coef)
         form = PairForm(state.pair_i, state.pair_j, state.shift, normal, coef, active)
         data = assemble(state.radii, form, pat.diag_slot, pat.pair_slot, pat.nnz)
         solver.factor(data)
         self.last_data = data  # for benchmarks and checks
         b_h = kernels.affine_rhs(state.positions, state.radii, ly, form)
+        drive_f = None
+        if m.radii_sum:
+            drive_f, drive_t = lub.drive_correction(form)
+            b_h = b_h + kernels.gather(n, state.pair_i, state.pair_j, drive_f, drive_t)
         f_rc = kernels.gather(n, state.pair_i, state.pair_j, f_spring + f_rep, terms.tq_spring)
         rhs = np.column_stack((b_h, f_rc))
         sol = solver.solve(rhs)
         u_h = np.ascontiguousarray(sol[:, 0])
         u_rc = np.ascontiguousarray(sol[:, 1])
         fh = kernels.resistive_forces(u_h, 1.0, ly, form).force
+        if drive_f is not None:
+            fh = fh + drive_f
         frc = kernels.resistive_forces(u_rc, 0.0, ly, form).force
         solvent = 1.0 / (6.0 * math.pi)  # 2 eta0 E_xy at unit rate, F0/a^2
-        s_h = kernels.virial(branch, fh, area)
+        if m.stresslet:
+            s_h, s_rc = lub.stresslet_stresses(form, u_h, u_rc, fh, frc)
+        else:
+            s_h = kernels.virial(branch, fh, area)
+            s_rc = kernels.virial(branch, frc, area)
         s_h[1] += solvent
-        s_rc = kernels.virial(branch, frc, area)
         s_spring = kernels.virial(branch, f_spring, area)
         s_rep = kernels.virial(branch, f_rep, area)
         s_rc_total = s_rc + s_spring + s_rep
@@ -281,6 +300,8 @@ class Engine:
         u = rate * u_h + u_rc
         res = kernels.resistive_forces(u, rate, ly, form)
         f_res, slip = res.force, res.slip
+        if drive_f is not None:
+            f_res = f_res + rate * drive_f
         contact = cstate != _NO_CONTACT
         f_dash = np.where(contact[:, None], f_res, 0.0)
         f_lub = np.where(contact[:, None], 0.0, f_res)
@@ -331,7 +352,73 @@ class Engine:
             stress=stress,
             residual=residual,
             max_overlap=overlap,
+            stress_unit_rate=s_h,
         )
+
+
+class _LubricationChoices:
+    """LF_DEM's two lubrication choices for the non-contact pairs of one evaluation.
+
+    ``lubrication_distance = "radii_sum"``: the free pairs' forms are taken at a1 + a2
+    (:func:`kernels.contact_distance_forms`) and act on non-affine velocities, and their
+    strain drive is J&O's G~:E, H~:E at a1 + a2. In the absolute velocities that R acts on,
+    this adds to each free pair's force, at unit rate,
+
+        drive = F_strain(form at a1 + a2, d = a1 + a2) - F_res(U_inf-hat),
+
+    the J&O drive minus what the form does to the imposed flow (both are zero for
+    contacts, whose dashpot keeps the actual relative velocity). With the centre-distance
+    form the two terms cancel exactly (the form vanishes on the affine rotation and its
+    strain drive is F_res(U_inf-hat)), which is why the default needs no correction.
+
+    ``lubrication_stress = "stresslet"``: a free pair's stress is J&O's stresslet,
+    -(1/A) sym((a1 + a2) n (x) f^JO) (:func:`kernels.stresslet_forces`); contacts keep
+    the dipole of their dashpot force at r.
+    """
+
+    def __init__(self, state: State, model: Model, terms: PairTerms) -> None:
+        self.state = state
+        self.model = model
+        self.terms = terms
+        self.free = terms.active & (terms.contact_state == _NO_CONTACT)
+        self.radii_sum = state.radii[state.pair_i] + state.radii[state.pair_j]
+        self.u_inf = kernels.unit_affine_velocity(state.positions, state.radii)
+
+    def forms_at_contact(self, coef: np.ndarray) -> np.ndarray:
+        """``coef`` with the free pairs' forms at a1 + a2."""
+        st, m = self.state, self.model
+        return kernels.contact_distance_forms(
+            coef, self.terms.gap, st.radii, st.pair_i, st.pair_j, self.free, m.delta,
+            m.tangential,
+        )  # fmt: skip
+
+    def drive_correction(self, form: PairForm) -> tuple[np.ndarray, np.ndarray]:
+        """(force (E, 2) by i on j, torques (E, 2)) to add per unit rate (class docstring)."""
+        free_form = form._replace(active=self.free)
+        ly = self.state.box[1]
+        aff = kernels.resistive_forces(self.u_inf, 1.0, ly, free_form)
+        drive_f, drive_t = kernels.strain_drive(form.coef, form.normal, self.radii_sum, self.free)
+        return drive_f - aff.force, drive_t - aff.torque
+
+    def stresslet_stresses(
+        self, form: PairForm, u_h: np.ndarray, u_rc: np.ndarray, fh: np.ndarray, frc: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(sigma_H at unit rate without the solvent, sigma_RC) with J&O stresslets (F0/a^2)."""
+        st = self.state
+        lx, ly = st.box
+        area = lx * ly
+        coef0 = form.coef if self.model.radii_sum else self.forms_at_contact(form.coef)
+        form0 = form._replace(coef=coef0, active=self.free)
+        arm = self.terms.normal * self.radii_sum[:, None]
+        contact = (self.terms.contact_state != _NO_CONTACT)[:, None]
+        branch = self.terms.branch
+        f_h = kernels.stresslet_forces(u_h - self.u_inf, 1.0, ly, form0, self.radii_sum)
+        f_rc = kernels.stresslet_forces(u_rc, 0.0, ly, form0, self.radii_sum)
+        s_h = kernels.virial(arm, f_h, area)
+        s_h += kernels.virial(branch, np.where(contact, fh, 0.0), area)
+        s_rc = kernels.virial(arm, f_rc, area)
+        s_rc += kernels.virial(branch, np.where(contact, frc, 0.0), area)
+        return s_h, s_rc
 
 
 def _na_velocity(ev: Evaluation, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

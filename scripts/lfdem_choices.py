@@ -1,0 +1,219 @@
+"""forcespace's two lubrication choices against LF_DEM's, at identical configurations.
+
+Issue 17 item 5(b). Two parameters of :class:`~forcespace.suspension.params.SuspensionParams`
+select them (docs/lfdem.md, "forcespace's model against LF_DEM's"):
+
+* ``lubrication_stress``: "dipole" (forcespace's default, -sym(r (x) f)/A of the pair
+  force at the centre distance r) or "stresslet" (Jeffrey & Onishi's leading stresslet,
+  LF_DEM's);
+* ``lubrication_distance``: "centre" (forcespace's default, the lubrication geometry at
+  r: the affine drive of the relative velocity gamma_dot r E.n) or "radii_sum" (J&O's
+  at-contact tensors at a1 + a2, LF_DEM's).
+
+Three measurements, all on the three real LF_DEM frames of shared/lfdem-sample (N = 500,
+phi = 0.76, sigma = 10, the paper's parameters; ``FORCESPACE_LFDEM_SAMPLE`` or the
+default paths of tests/sample_paths.py):
+
+1. **What LF_DEM does.** From LF_DEM's own velocities, the lubrication force of every
+   non-contact pair with each ``lubrication_distance`` against the force LF_DEM wrote
+   (median relative error of the normal and tangential parts), and LF_DEM's total
+   sigma_xy rebuilt from its output with each ``lubrication_stress`` against the imposed
+   10 sigma0 (LF_DEM's stress control holds sigma_xy at the target at every step).
+2. **The hydrodynamic viscosity.** forcespace's rate-proportional stress at unit rate,
+   eta_H = sigma_H,xy / (sigma0 gamma_dot) (solvent and contact dashpots included), at each
+   frame's positions with the four combinations, as a ratio to LF_DEM's combination.
+3. **Pair forces.** The normal lubrication force of the unit-rate solution U_H, centre over
+   radii_sum, binned in the reduced gap xi.
+
+Usage (about 20 s): ``.venv/bin/python scripts/lfdem_choices.py``; the printed tables are
+the ones in docs/lfdem.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from forcespace.io.lfdem import load_lfdem
+from forcespace.suspension import kernels, laws
+from forcespace.suspension.params import SuspensionParams
+from forcespace.suspension.step import Engine, Model, State, build_pairs
+from forcespace.units import SIGMA0
+
+COMBINATIONS = (
+    ("dipole", "centre"),
+    ("stresslet", "centre"),
+    ("dipole", "radii_sum"),
+    ("stresslet", "radii_sum"),
+)
+LFDEM = ("stresslet", "radii_sum")
+GAP_BINS = (0.0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
+DELTA = 1e-3
+
+
+def sample_files() -> tuple[Path, Path]:
+    """The sample's par_ and int_ files (FORCESPACE_LFDEM_SAMPLE, ../shared, /work/shared)."""
+    name = "D2N500VF0.76_stress10r.dat"
+    roots = [os.environ.get("FORCESPACE_LFDEM_SAMPLE", ""), "../shared/lfdem-sample"]
+    roots.append("/work/shared/lfdem-sample")
+    for root in filter(None, roots):
+        par, int_ = Path(root) / f"par_{name}", Path(root) / f"int_{name}"
+        if par.is_file() and int_.is_file():
+            return par, int_
+    sys.exit("lfdem_choices: no LF_DEM sample found (set FORCESPACE_LFDEM_SAMPLE)")
+
+
+def _non_affine(s) -> np.ndarray:
+    """(3N,) LF_DEM's velocities less the imposed flow (U - rate (y, 0), Omega + rate/2)."""
+    u = np.column_stack((s.velocities, s.angular_velocities)).copy()
+    u[:, 0] -= s.shear_rate * s.positions[:, 1]
+    u[:, 2] += 0.5 * s.shear_rate
+    return u.ravel()
+
+
+def lfdem_forces(s) -> dict[str, tuple[float, float]]:
+    """Median |ours - LF_DEM's|/|LF_DEM's| of the normal and tangential lubrication forces."""
+    br = s.branch_vectors
+    r = np.linalg.norm(br, axis=1)
+    nv = br / r[:, None]
+    tv = np.column_stack((-nv[:, 1], nv[:, 0]))
+    ai, aj = s.radii[s.pair_i], s.radii[s.pair_j]
+    free = (s.contact_state == 0) & (s.gap < 0.5)
+    coef = np.zeros((r.size, 6))
+    for k in np.flatnonzero(free):
+        c_n = 1.0 / (s.gap[k] + DELTA)
+        coef[k] = laws.lubrication_form(ai[k], aj[k], r[k], c_n, max(math.log(c_n), 0.0), True)
+    coef0 = kernels.contact_distance_forms(
+        coef, s.gap, s.radii, s.pair_i, s.pair_j, free, DELTA, True
+    )
+    ly = float(s.box_size[1])
+    u = np.column_stack((s.velocities, s.angular_velocities)).ravel()
+    form = kernels.PairForm(s.pair_i, s.pair_j, s.pair_shift, nv, coef, free)
+    form0 = form._replace(coef=coef0)
+    ours = {
+        "centre": kernels.resistive_forces(u, s.shear_rate, ly, form).force,
+        "radii_sum": kernels.stresslet_forces(_non_affine(s), s.shear_rate, ly, form0, ai + aj),
+    }
+    ref = s.force_lubrication
+    m = free & (np.linalg.norm(ref, axis=1) > 1e-6)
+    out = {}
+    for name, f in ours.items():
+        errs = []
+        for basis in (nv, tv):
+            a, b = (f * basis).sum(axis=1)[m], (ref * basis).sum(axis=1)[m]
+            errs.append(float(np.median(np.abs(a - b) / np.abs(b))))
+        out[name] = (errs[0], errs[1])
+    return out
+
+
+def lfdem_total_stress(s) -> dict[str, float]:
+    """LF_DEM's sigma_xy [sigma0] rebuilt from its output, lubrication as dipole or stresslet."""
+    br = s.branch_vectors
+    r = np.linalg.norm(br, axis=1)
+    nv = br / r[:, None]
+    ai, aj = s.radii[s.pair_i], s.radii[s.pair_j]
+    area = float(s.box_size[0] * s.box_size[1])
+    free = (s.contact_state == 0) & (s.gap < 0.5)
+    rest = kernels.virial(br, s.force_contact + s.force_repulsion, area)[1]
+    rest += kernels.virial(br, np.where(free[:, None], 0.0, s.force_lubrication), area)[1]
+    rest += s.shear_rate * SIGMA0  # the solvent, 2 eta0 E_xy
+    dipole = kernels.virial(br, np.where(free[:, None], s.force_lubrication, 0.0), area)[1]
+    una = _non_affine(s).reshape(-1, 3)
+    stresslet = 0.0
+    for k in np.flatnonzero(free):
+        i, j = s.pair_i[k], s.pair_j[k]
+        c_n = 1.0 / (s.gap[k] + DELTA)
+        c_l = max(math.log(c_n), 0.0)
+        dv = (una[j, 0] - una[i, 0], una[j, 1] - una[i, 1])
+        stresslet += laws.jeffrey_onishi_stresslet(
+            ai[k], aj[k], c_n, c_l, (nv[k, 0], nv[k, 1]), dv, una[i, 2], una[j, 2],
+            s.shear_rate,
+        )[1]  # fmt: skip
+    return {
+        "dipole": (rest + dipole) / SIGMA0,
+        "stresslet": (rest + stresslet / area) / SIGMA0,
+    }
+
+
+def state_of(s, model: Model) -> State:
+    """A forcespace state at an LF_DEM frame's positions, Lees-Edwards offset and box."""
+    box = (float(s.box_size[0]), float(s.box_size[1]))
+    pos, pi, pj, sh = build_pairs(s.positions, s.radii, box, float(s.le_offset), model)
+    e = pi.shape[0]
+    return State(
+        positions=pos, radii=np.asarray(s.radii, dtype=float), box=box,
+        le_offset=float(s.le_offset), time=0.0, strain=float(s.strain), step=0,
+        pair_i=pi, pair_j=pj, shift=sh, xi_t=np.zeros((e, 2)),
+        contact_state=np.zeros(e, dtype=np.int8), disp_na=np.zeros_like(pos),
+        strain_rebuild=float(s.strain),
+    )  # fmt: skip
+
+
+def hydrodynamic(s, base: SuspensionParams) -> tuple[dict, dict]:
+    """eta_H per combination, and the unit-rate normal lubrication forces per distance."""
+    eta, fn = {}, {}
+    for stress, distance in COMBINATIONS:
+        p = dataclasses.replace(base, lubrication_stress=stress, lubrication_distance=distance)
+        model = Model.from_params(p)
+        state = state_of(s, model)
+        ev = Engine(model, "splu").evaluate(state)
+        eta[stress, distance] = float(ev.stress_unit_rate[1] / SIGMA0)
+        # the pair forces of U_H: linear in the rate, f(rate 2) - f(rate 1) at fixed springs
+        ev1, ev2 = (
+            Engine(Model.from_params(p.replace(control="rate", shear_rate=g)), "splu").evaluate(
+                state
+            )
+            for g in (1.0, 2.0)
+        )
+        free = ev1.active & (ev1.contact_state == 0)
+        f_h = ((ev2.f_lub - ev1.f_lub) * ev1.normal).sum(axis=1)
+        fn[distance] = (ev1.gap[free], f_h[free])
+    return eta, fn
+
+
+def main() -> None:
+    par, int_ = sample_files()
+    run = load_lfdem(par, int_)
+    base = SuspensionParams(n_particles=500, phi=0.76, sigma=10.0, kn=2000.0)
+    print("1. LF_DEM's own output (3 frames)")
+    print("  lubrication_distance  median |dF|/|F|, normal   tangential")
+    errs = [lfdem_forces(s) for s in run.snapshots]
+    for name in ("centre", "radii_sum"):
+        en = np.mean([e[name][0] for e in errs])
+        et = np.mean([e[name][1] for e in errs])
+        print(f"  {name:20s}  {en:26.2e}   {et:10.2e}")
+    tot = [lfdem_total_stress(s) for s in run.snapshots]
+    print("  lubrication_stress    LF_DEM sigma_xy rebuilt [sigma0] (imposed 10), per frame")
+    for name in ("dipole", "stresslet"):
+        print(f"  {name:20s}  " + "  ".join(f"{t[name]:.4f}" for t in tot))
+    print()
+    print("2. eta_H at LF_DEM's positions (unit rate, solvent and dashpots included)")
+    results = [hydrodynamic(s, base) for s in run.snapshots]
+    print("  lubrication_stress  lubrication_distance   eta_H per frame        / LF_DEM's")
+    for combo in COMBINATIONS:
+        vals = np.array([res[0][combo] for res in results])
+        ref = np.array([res[0][LFDEM] for res in results])
+        frames = " ".join(f"{v:7.2f}" for v in vals)
+        print(f"  {combo[0]:18s}  {combo[1]:20s}  {frames}   {np.mean(vals / ref):.4f}")
+    print()
+    print("3. normal lubrication force of U_H (unit rate), centre / radii_sum, by gap xi")
+    print("  xi range        pairs   mean ratio")
+    gaps = np.concatenate([res[1]["centre"][0] for res in results])
+    f_c = np.concatenate([res[1]["centre"][1] for res in results])
+    f_r = np.concatenate([res[1]["radii_sum"][1] for res in results])
+    g_r = np.concatenate([res[1]["radii_sum"][0] for res in results])
+    assert np.array_equal(gaps, g_r)
+    for lo, hi in itertools.pairwise(GAP_BINS):
+        m = (gaps >= lo) & (gaps < hi) & (np.abs(f_r) > 1e-9)
+        ratio = np.sum(np.abs(f_c[m])) / np.sum(np.abs(f_r[m]))
+        print(f"  [{lo:4.2f}, {hi:4.2f})  {m.sum():7d}   {ratio:.4f}")
+
+
+if __name__ == "__main__":
+    main()
