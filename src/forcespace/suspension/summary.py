@@ -11,6 +11,13 @@ standard error (:func:`replica_weighted_mean`).
 Ratios: eta_r = <sigma_xy>/<gamma_dot> (solvent included) and mu = <sigma_xy>/<P>, with
 the tension-positive Cauchy stress P = -(sigma_xx + sigma_yy)/2 (decision 5); their
 errors add the relative errors of the two means in quadrature.
+
+A second estimate of mu, ``mu_strain`` = <sigma_xy/P>_gamma, is the mean of the per-row
+ratio weighted by each row's strain step gamma_dot dt: LF_DEM's output rows are equally
+spaced in strain, and its tables average sigma_xy/P over them (issue 17 item 5c). The
+two differ through the fluctuations of P (under stress control sigma_xy is fixed, and
+<1/P> >= 1/<P>) and through the weights (strain favours the fast stretches, time the
+slow ones). ``mu`` is the one the report shows (docs/lfdem.md).
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ if TYPE_CHECKING:
 __all__ = [
     "SimulatedRheology",
     "SummaryParams",
+    "mean_of_ratios",
     "replica_weighted_mean",
     "steady_mask",
     "summarize",
@@ -64,8 +72,10 @@ class SummaryParams(Params):
 class SimulatedRheology(Result):
     """Steady-state averages of one simulation (time-weighted, errors by batch means).
 
-    eta_r = <sigma_xy>/<gamma_dot> (solvent included); mu = sigma_xy/P with the
-    tension-positive Cauchy stress, P = -(sigma_xx + sigma_yy)/2 (decision 5).
+    eta_r = <sigma_xy>/<gamma_dot> (solvent included); mu = <sigma_xy>/<P> with the
+    tension-positive Cauchy stress, P = -(sigma_xx + sigma_yy)/2 (decision 5), time
+    weighted; mu_strain = <sigma_xy/P> weighted by strain, LF_DEM's estimator (module
+    docstring; nan in a summary written before it existed).
     """
 
     phi: float
@@ -86,6 +96,8 @@ class SimulatedRheology(Result):
     max_overlap: float  # [a]
     strain_span: float  # strain averaged over
     provenance: Provenance = dataclasses.field(default_factory=Provenance)
+    mu_strain: float = math.nan  # <sigma_xy/P> sampled in strain (LF_DEM's tables)
+    mu_strain_err: float = math.nan
 
     SCHEMA_VERSION: ClassVar[int] = 1
 
@@ -126,6 +138,28 @@ def replica_weighted_mean(
         means = [np.sum(v * w) / np.sum(w) for v, w in zip(values, dt)]
         err = max(err, float(np.std(means, ddof=1) / math.sqrt(len(means))))
     return mean, err
+
+
+def mean_of_ratios(
+    numerators: Sequence[np.ndarray],
+    denominators: Sequence[np.ndarray],
+    weights: Sequence[np.ndarray],
+    n_blocks: int,
+    scatter: bool = True,
+) -> tuple[float, float]:
+    """<a/b>_w, the weighted mean of the per-row ratios, and its error, replicas pooled.
+
+    As :func:`replica_weighted_mean` of the ratios a/b with the weights w (for LF_DEM's
+    mu, a = sigma_xy, b = P, w = gamma_dot dt, the strain of each row). Unlike
+    <a>/<b> it is the mean of what each row says.
+
+    >>> a, b = [np.array([1.0, 2.0])], [np.array([1.0, 4.0])]
+    >>> mean_of_ratios(a, b, [np.ones(2)], 2)[0], float(np.sum(a[0]) / np.sum(b[0]))
+    (0.75, 0.6)
+    """
+    ratios = [np.asarray(x, dtype=float) / np.asarray(y, dtype=float)
+              for x, y in zip(numerators, denominators)]  # fmt: skip
+    return replica_weighted_mean(ratios, weights, n_blocks, scatter)
 
 
 def steady_mask(traj: Trajectory, params: SummaryParams) -> np.ndarray:
@@ -193,6 +227,11 @@ def summarize(
     eta_e = abs(eta) * math.hypot(sxy_e / sxy, rate_e / rate)
     mu = sxy / press
     mu_e = abs(mu) * math.hypot(sxy_e / sxy, press_e / press)
+    strain_steps = [r * w for r, w in zip(per_replica("shear_rate"), dt)]
+    mu_g, mu_g_e = mean_of_ratios(
+        per_replica("sigma_xy"), per_replica("pressure"), strain_steps, n_blocks,
+        params.replica_scatter,
+    )  # fmt: skip
     contacts, frictional = per_replica("n_contacts"), per_replica("n_frictional")
     frac = [np.where(c > 0, f / np.maximum(c, 1), 0.0) for c, f in zip(contacts, frictional)]
     fr, fr_e = weighted(frac)
@@ -209,4 +248,5 @@ def summarize(
             t.rheology.strain[m][-1] - t.rheology.strain[m][0] for t, m in zip(trajs, masks)
         )),
         provenance=Provenance.make("summarize", params, upstream),
+        mu_strain=float(mu_g), mu_strain_err=float(mu_g_e),
     )  # fmt: skip
