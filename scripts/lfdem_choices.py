@@ -24,6 +24,10 @@ default paths of tests/sample_paths.py):
    frame's positions with the four combinations, as a ratio to LF_DEM's combination.
 3. **Pair forces.** The normal lubrication force of the unit-rate solution U_H, centre over
    radii_sum, binned in the reduced gap xi.
+4. **The shear rate.** forcespace's stress-controlled shear rate at each frame, with
+   LF_DEM's contacts and their tangential springs (the spring force recovered from the
+   file's contact force less the dashpot computed from LF_DEM's velocities), against
+   the rate LF_DEM wrote for that frame; with P and mu.
 
 Usage (about 20 s): ``.venv/bin/python scripts/lfdem_choices.py``; the printed tables are
 the ones in docs/lfdem.md.
@@ -55,6 +59,7 @@ COMBINATIONS = (
 LFDEM = ("stresslet", "radii_sum")
 GAP_BINS = (0.0, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
 DELTA = 1e-3
+KN = 2000.0  # the sample's k_n [F0/a]
 
 
 def sample_files() -> tuple[Path, Path]:
@@ -177,10 +182,54 @@ def hydrodynamic(s, base: SuspensionParams) -> tuple[dict, dict]:
     return eta, fn
 
 
+def tangential_stretch(s, state: State) -> np.ndarray:
+    """(E, 2) xi_t of ``state``'s pairs: LF_DEM's tangential spring force / (k_t abar)."""
+    br = s.branch_vectors
+    r = np.linalg.norm(br, axis=1)
+    nv = br / r[:, None]
+    tv = np.column_stack((-nv[:, 1], nv[:, 0]))
+    ai, aj = s.radii[s.pair_i], s.radii[s.pair_j]
+    c = s.contact_state != 0
+    coef = np.zeros((r.size, 6))
+    for k in np.flatnonzero(c):  # the contact dashpot, 4 k_n t_c and ln(1/delta)
+        coef[k] = laws.lubrication_form(ai[k], aj[k], r[k], 4 * KN * 1e-3, -math.log(DELTA), True)
+    u = np.column_stack((s.velocities, s.angular_velocities)).ravel()
+    form = kernels.PairForm(s.pair_i, s.pair_j, s.pair_shift, nv, coef, c)
+    dashpot = kernels.resistive_forces(u, s.shear_rate, float(s.box_size[1]), form).force
+    # the spring by i on j is -k_t abar u t (kernels.pair_terms)
+    u_t = -((s.force_contact - dashpot) * tv).sum(axis=1) / (0.5 * KN * 0.5 * (ai + aj))
+    where = {
+        (int(i), int(j), int(a), int(b)): k
+        for k, (i, j, a, b) in enumerate(zip(s.pair_i, s.pair_j, *s.pair_shift.T))
+        if c[k]
+    }
+    xi_t = np.zeros((state.pair_i.size, 2))
+    for k, key in enumerate(zip(state.pair_i, state.pair_j, *state.shift.T)):
+        q = where.get(tuple(int(v) for v in key))
+        if q is not None:
+            xi_t[k] = u_t[q] * tv[q]
+    return xi_t
+
+
+def shear_rates(s, base: SuspensionParams) -> dict:
+    """(rate, P [sigma0], mu) of forcespace's stress-controlled evaluation, per combination."""
+    out = {}
+    for stress, distance in COMBINATIONS:
+        p = base.replace(lubrication_stress=stress, lubrication_distance=distance)
+        model = Model.from_params(p)
+        state = state_of(s, model)
+        state = dataclasses.replace(state, xi_t=tangential_stretch(s, state))
+        ev = Engine(model, "splu").evaluate(state)
+        total = sum(ev.stress.values()) / SIGMA0
+        press = -0.5 * (total[0] + total[2])
+        out[stress, distance] = (ev.shear_rate, press, total[1] / press)
+    return out
+
+
 def main() -> None:
     par, int_ = sample_files()
     run = load_lfdem(par, int_)
-    base = SuspensionParams(n_particles=500, phi=0.76, sigma=10.0, kn=2000.0)
+    base = SuspensionParams(n_particles=500, phi=0.76, sigma=10.0, kn=KN)
     print("1. LF_DEM's own output (3 frames)")
     print("  lubrication_distance  median |dF|/|F|, normal   tangential")
     errs = [lfdem_forces(s) for s in run.snapshots]
@@ -213,6 +262,15 @@ def main() -> None:
         m = (gaps >= lo) & (gaps < hi) & (np.abs(f_r) > 1e-9)
         ratio = np.sum(np.abs(f_c[m])) / np.sum(np.abs(f_r[m]))
         print(f"  [{lo:4.2f}, {hi:4.2f})  {m.sum():7d}   {ratio:.4f}")
+    print()
+    print("4. stress-controlled shear rate at LF_DEM's frames (its springs), over LF_DEM's rate")
+    print("  lubrication_stress  lubrication_distance   rate / LF_DEM's per frame   P [sigma0]  mu")
+    rates = [shear_rates(s, base) for s in run.snapshots]
+    for combo in COMBINATIONS:
+        ratio = " ".join(f"{r[combo][0] / s.shear_rate:.4f}" for r, s in zip(rates, run.snapshots))
+        press = np.mean([r[combo][1] for r in rates])
+        mu = np.mean([r[combo][2] for r in rates])
+        print(f"  {combo[0]:18s}  {combo[1]:20s}  {ratio}     {press:7.3f}  {mu:.4f}")
 
 
 if __name__ == "__main__":
