@@ -149,7 +149,7 @@ def normal_spring(kn: float, a1: float, a2: float, h: float) -> float:
 # H s^3/6 and M (5/36) s^3. The coefficient functions of lambda are METHODS.md 2.4's
 # list; c_N multiplies the X functions, c_L the Y functions.
 #
-# Identities (exact for every lambda; tests/suspension/test_laws.py): the scaled sums are
+# Identities (exact for every lambda; tests/suspension/test_lfdem_choices.py): the scaled sums are
 # X^G: X (a1 + a2), Y^G: A (a1 + a2)/2, Y^H: -b11 (a1 + a2)/2 and (A (a1 + a2) + b11)(a1 + a2)/2,
 # X^M: (2/3) X (a1 + a2)^2, Y^M: A (a1 + a2)^2/2, with X, A, b11 of :func:`lubrication_form`.
 # So the stresslet is the dipole (a1 + a2) n (x) f of the pair force f that the same
