@@ -97,7 +97,15 @@ def test_theory_table_values_errors_and_red_cells() -> None:
 
 def test_comparison_table_has_paper_route_trend_and_g2_count() -> None:
     rows = {row[0]: row[1] for row in comparison_table(_summary()).rows}
-    assert rows["paper-route mu* against sigma"] == "falls in 1 of 1 phi rows"
+    # phi 0.76 falls from sigma 10 to 100 (no value at 1); 0.80 falls at every step
+    assert rows["paper-route mu* against sigma"] == (
+        "falls monotonically in 2 of 2 phi rows; phi = 0.76 has values at 2 of 3 stresses"
+    )
+    # mu* of the corrected route: 0.76 rises at every step, 0.80 rises from 1 to 10
+    assert rows["theory mu* against sigma"] == (
+        "falls monotonically in 0 of 2 phi rows; rises between sigma = 1 and 100 at phi = "
+        "0.76; rises between sigma = 1 and 10 at phi = 0.8"
+    )
     assert rows["g2 reproduced (chi2/bin <= 2)"] == "4 of 5 points"
 
 

@@ -24,6 +24,7 @@ import dataclasses
 import importlib
 import importlib.metadata
 import io
+import math
 import os
 import platform
 import tempfile
@@ -36,6 +37,7 @@ from forcespace.errors import DataFormatError
 from forcespace.io.hdf5 import is_complete
 from forcespace.progress import ProgressCallback, report
 from forcespace.report.figures import (
+    FORCE_UNIT_NOTE,
     ReportFigure,
     Table,
     render_png,
@@ -51,6 +53,8 @@ __all__ = [
     "SECTIONS",
     "THEORY_CHI2_LIMIT",
     "build_report",
+    "phi_dst_text",
+    "sigma_trend",
     "software_versions",
     "theory_table",
     "trend",
@@ -66,8 +70,16 @@ SECTIONS: tuple[tuple[str, str, str], ...] = (
         "averages and tables pool all of them.",
     ),
     ("summarize", "Stage 1: simulated rheology across the grid", ""),
-    ("tile", "Stage 2: force tilings", "Tiling box, tiling stresses and vertex density."),
-    ("correlate", "Stage 3: pair correlation in force space", "g2(h), clustering and lobes."),
+    (
+        "tile",
+        "Stage 2: force tilings",
+        "Tiling box, tiling stresses and vertex density. " + FORCE_UNIT_NOTE,
+    ),
+    (
+        "correlate",
+        "Stage 3: pair correlation in force space",
+        r"$g_2(\vec h)$, its clustering peak and lobes. " + FORCE_UNIT_NOTE,
+    ),
     ("potential", "Stage 4: effective potential", ""),
     ("mc", "Stage 5: Monte Carlo of the vertex gas", ""),
     ("freeenergy", "Stage 6: free energy and mu*", ""),
@@ -148,16 +160,25 @@ def _summary_figures(results: StudyResults, summary: StudySummary) -> list[Repor
         tasks = [t for t in results.tasks if t.stage == stage]
         ref = PAPER_REFERENCE_LINES.get(column)
         for against in againsts:
+            x_name = r"$\sigma_{xy}/\sigma_0$" if against == "sigma" else r"$\phi$"
+            title = f"{summary.label(column)} against {x_name}"
 
             def draw(
                 fig: Any, column: str = column, against: str = against, ref: Any = ref
             ) -> None:
-                plots.plot_state(summary, column, fig.add_subplot(), against=against, reference=ref)
+                ax = fig.add_subplot()
+                plots.plot_state(summary, column, ax, against=against, reference=ref)
+                per = r"$\phi$" if against == "sigma" else r"$\sigma$"
+                ax.set_title(f"all state points, one line per {per}", fontsize="medium")
 
             figures.append(
                 ReportFigure(
                     id=f"summary_{column}_vs_{against}",
-                    title=f"{summary.label(column)} against {against}".replace("$", ""),
+                    title=title,
+                    caption="Points with 1 standard error (over frames or blocks); a dashed "
+                    "line is the paper's value where it states one for every point."
+                    if ref is not None
+                    else "Points with 1 standard error (over frames or blocks).",
                     section=section,
                     png=render_png(draw),
                     stage=stage,
@@ -185,12 +206,14 @@ def _theory_figure(results: StudyResults, summary: StudySummary) -> list[ReportF
         left, right = fig.subplots(1, 2)
         theory.plot_theory_vs_simulation(summary, ax=left)
         theory.plot_implied_f_p_star(summary, ax=right)
+        left.set_title(r"$\mu^*$ of both routes against the simulated $\mu$", fontsize="medium")
+        right.set_title(r"$f_p^*$ for which each point's box is the minimum", fontsize="medium")
 
     return [
         ReportFigure(
             id="summary_theory_vs_simulation",
-            title="Theory against simulation: mu* (both routes) against simulated mu; "
-            "f_p* implied by each point's box",
+            title=r"Theory against simulation: $\mu^*$ (both routes) against the simulated "
+            r"$\mu$; the $f_p^*$ implied by each point's box",
             section="calibrate",
             png=render_png(draw, (10.4, 4.0)),
             stage="calibrate",
@@ -227,9 +250,9 @@ def _mc_traces(results: StudyResults) -> list[ReportFigure]:
     return [
         ReportFigure(
             id="summary_mc_traces",
-            title="Monte Carlo convergence: U/N_v along each run",
+            title="Monte Carlo convergence: $U/N_v$ along each run",
             section="mc",
-            png=render_png(lambda fig: plots.plot_mc_traces(runs, labels, fig.add_subplot())),
+            png=render_png(_titled(lambda ax: plots.plot_mc_traces(runs, labels, ax), _TRACES)),
             stage="mc",
             keys=tuple(t.key for t in tasks),
             params=tasks[0].params.canonical_json(),
@@ -237,6 +260,20 @@ def _mc_traces(results: StudyResults) -> list[ReportFigure]:
             table=Table(("phi", "sigma", "records", "vertex acceptance", "box acceptance"), rows),
         )
     ]
+
+
+_TRACES = "every Monte Carlo run, one line per state point"
+
+
+def _titled(plot: Any, title: str) -> Any:
+    """A ``draw(fig)`` for :func:`render_png`: ``plot(ax)`` on one axes titled ``title``."""
+
+    def draw(fig: Any) -> None:
+        ax = fig.add_subplot()
+        plot(ax)
+        ax.set_title(title, fontsize="medium")
+
+    return draw
 
 
 def _rheology_tables(results: StudyResults, summary: StudySummary) -> dict[str, Table]:
@@ -279,10 +316,25 @@ def _rheology_tables(results: StudyResults, summary: StudySummary) -> dict[str, 
         ("quantity", "value", "paper"),
         (
             ("mu_c", flow.mu_c, "mu*(0.80, 100); 0.285 = lowest simulated mu"),
-            ("phi_DST (theory)", flow.phi_dst, "0.785"),
-            ("phi_DST (simulation)", flow.phi_dst_sim, ""),
+            ("phi_DST (theory)", phi_dst_text(flow.phi_dst, flow.phi, flow.phi_dst_err), "0.785"),
+            (
+                "phi_DST (simulation)",
+                "n/a" if flow.phi_dst_sim is None else phi_dst_text(flow.phi_dst_sim, flow.phi),
+                "",
+            ),
             ("f_p*", summary.scalars.get("f_p_star", float("nan")), "6.5e-4"),
             ("K (eta prefactor)", flow.eta_prefactor, ""),
+            *(
+                (
+                    f"Wyart-Cates {label}",
+                    _pm(
+                        getattr(flow.wyart_cates, name),
+                        (flow.wyart_cates_errors or {}).get(name, math.nan),
+                    ),
+                    "",
+                )
+                for name, label in (_WC_NAMES if flow.wyart_cates is not None else ())
+            ),
         ),
     )
     return {
@@ -293,6 +345,74 @@ def _rheology_tables(results: StudyResults, summary: StudySummary) -> dict[str, 
         "mu_comparison": scalars,
         "flow_diagram": dst_table,
         "dst_condition": dst_table,
+    }
+
+
+_WC_NAMES: tuple[tuple[str, str], ...] = (
+    ("phi_j0", r"$\phi_J^0$"),
+    ("phi_jmu", r"$\phi_J^\mu$"),
+    ("sigma_star", r"$\sigma^*/\sigma_0$"),
+    ("beta", r"$\beta$"),
+    ("alpha_s", r"$\alpha_s$"),
+)
+
+
+def wyart_cates_text(flow: Any) -> str:
+    r"""The Wyart-Cates fit's parameters with their standard errors, or why there is none.
+
+    >>> from forcespace.rheology.wyart_cates import WyartCates
+    >>> from types import SimpleNamespace
+    >>> flow = SimpleNamespace(wyart_cates=WyartCates(0.84, 0.79, 2.0, 1.0, 1.5),
+    ...     wyart_cates_errors={"phi_j0": 0.004, "phi_jmu": 0.003, "sigma_star": 0.5,
+    ...                         "beta": 0.1, "alpha_s": 0.2}, wyart_cates_chi2=1.3)
+    >>> print(wyart_cates_text(flow)[:69])
+    Wyart-Cates fit to the simulated $\eta_r$: $\phi_J^0$ = 0.84 +- 0.004
+    """
+    wc = getattr(flow, "wyart_cates", None)
+    if wc is None:
+        return (
+            "No Wyart-Cates fit ([rheology] fit_wyart_cates = false, or too few simulated "
+            "viscosities)."
+        )
+    errors = getattr(flow, "wyart_cates_errors", None) or {}
+    parts = [f"{label} = {_pm(getattr(wc, name), errors.get(name, math.nan))}"
+             for name, label in _WC_NAMES]  # fmt: skip
+    chi2 = getattr(flow, "wyart_cates_chi2", None)
+    tail = "" if chi2 is None or not np.isfinite(chi2) else f"; $\\chi^2$/dof = {chi2:.3g}"
+    return (
+        "Wyart-Cates fit to the simulated $\\eta_r$: " + ", ".join(parts) + tail + " "
+        "(standard errors from the fit's covariance)."
+    )
+
+
+def _rheology_captions(flow: Any, summary: StudySummary) -> dict[str, str]:
+    """What the marks of each stage-7 figure are, with the numbers they depend on."""
+    wc = wyart_cates_text(flow)
+    mu_c = f"$\\mu_c$ = {flow.mu_c:.4g}" + (
+        f" ({flow.mu_c_source})" if getattr(flow, "mu_c_source", "") else ""
+    )
+    law = (
+        f"Lines: the theory $\\eta_r = K\\mu^*(\\mu^*-\\mu_c)^{{-2}}$ with "
+        f"$K$ = {flow.eta_prefactor:.3g}, {mu_c}, from the interpolated $\\mu^*(\\sigma)$."
+    )
+    return {
+        "viscosity": law + " Points: the simulated $\\eta_r$ with 1 standard error, dotted to "
+        "join a $\\phi$ row. Dash-dotted: $\\eta \\sim \\sigma$ (a constant shear rate, "
+        "the DST slope) through the median simulated point. Dashed: the Wyart-Cates fit. " + wc,
+        "flow_curves": law.replace("Lines: the theory", "Lines: the theory's rate, from")
+        + " Points: the simulated rate $\\dot\\gamma = \\sigma/\\eta_r$ with 1 standard "
+        "error. DST is where a curve bends back ($d\\dot\\gamma/d\\sigma \\leq 0$).",
+        "flow_diagram": "Shaded: where the theory's slope $d\\ln\\eta/d\\ln\\sigma$ exceeds 1; "
+        "circles: the theory's DST roots with bootstrap errors; open squares: the simulation's "
+        "(adjacent stresses); crosses: grid points with $\\mu^* \\leq \\mu_c$. " + wc,
+        "mu_star": "Points: $\\mu^*$ from the calibrated free energy with 1 standard error; "
+        f"lines: the interpolant the flow curves use; dotted: {mu_c}.",
+        "mu_comparison": "Each point a grid point, with 1 standard error on both axes; on the "
+        "dotted diagonal the theory reproduces the simulation.",
+        "eta_vs_mu": "Points: simulated $\\eta_r$ against simulated $\\mu$ with 1 standard "
+        "error on both; line: the law fitted to them, its $K$ and $\\mu_c$ in the legend.",
+        "dst_condition": f"Seed Eq. 8 at the grid's largest $\\phi$ with {mu_c}: DST where the "
+        "two sides cross (dashed verticals).",
     }
 
 
@@ -332,17 +452,78 @@ def _nanmean(x: Any) -> float:
     return float(np.mean(x[np.isfinite(x)])) if np.any(np.isfinite(x)) else float("nan")
 
 
-def _trend(summary: StudySummary, column: str) -> str:
-    """How many phi rows of ``column`` fall from the lowest to the highest sigma."""
-    values = summary.column(column)[0]
-    falls = total = 0
+def sigma_trend(summary: StudySummary, column: str) -> str:
+    """How ``column`` runs along sigma, row by phi row, step by step (not end to end).
+
+    Counts the rows that fall at every step between adjacent stresses with a value, and
+    names every run of steps that does not fall: where it rises (or is flat), between
+    which stresses, at which phi, and whether the rise is within one combined standard
+    error. A row with fewer values than stresses says how many it has.
+
+    >>> s = StudySummary.from_rows(
+    ...     np.array([0.76] * 3 + [0.78] * 3), np.array([1.0, 10, 100] * 2),
+    ...     [{"mu_sim": (v, 0.001)} for v in (0.5, 0.4, 0.3, 0.5, 0.3, 0.4)])
+    >>> sigma_trend(s, "mu_sim")
+    'falls monotonically in 1 of 2 phi rows; rises between sigma = 10 and 100 at phi = 0.78'
+    """
+    values, errors = summary.column(column)
+    monotone = total = 0
+    notes: list[str] = []
     for phi in np.unique(summary.phi):
         idx = np.flatnonzero(summary.phi == phi)
         idx = idx[np.argsort(summary.sigma[idx])]
-        if idx.size >= 2 and np.all(np.isfinite(values[idx[[0, -1]]])):
-            total += 1
-            falls += int(values[idx[-1]] < values[idx[0]])
-    return f"falls in {falls} of {total} phi rows"
+        ok = idx[np.isfinite(values[idx])]
+        if ok.size < 2:
+            continue
+        total += 1
+        v, e, s = values[ok], errors[ok], summary.sigma[ok]
+        steps = np.diff(v)
+        if np.all(steps < 0):
+            monotone += 1
+        k = 0
+        while k < steps.size:  # each run of steps that do not fall
+            if steps[k] < 0:
+                k += 1
+                continue
+            end = k
+            while end + 1 < steps.size and steps[end + 1] >= 0:
+                end += 1
+            rise = v[end + 1] - v[k]
+            err = math.hypot(*(x if np.isfinite(x) else 0.0 for x in (e[k], e[end + 1])))
+            word = "rises" if rise > 0 else "is flat"
+            within = " (within 1 s.e.)" if err > 0 and rise <= err else ""
+            notes.append(
+                f"{word} between sigma = {s[k]:g} and {s[end + 1]:g} at phi = {phi:g}{within}"
+            )
+            k = end + 1
+        if ok.size < idx.size:
+            notes.append(f"phi = {phi:g} has values at {ok.size} of {idx.size} stresses")
+    if total == 0:
+        return "n/a (no phi row with two values)"
+    return "; ".join([f"falls monotonically in {monotone} of {total} phi rows", *notes])
+
+
+def phi_dst_text(phi_dst: float, grid_phi: Any, error: float = math.nan) -> str:
+    """phi_DST as what the grid can say: a value between grid phis, or a bound.
+
+    The threshold is the smallest phi where the largest slope d ln eta/d ln sigma reaches
+    1, interpolated between the grid's phi rows; when the lowest row already has DST it
+    is only a bound (<= that phi), and when no row has it, a bound the other way.
+
+    >>> phi_dst_text(0.72, [0.72, 0.74, 0.76])
+    "<= 0.72 (DST already at the grid's lowest phi)"
+    >>> phi_dst_text(float("nan"), [0.72, 0.76])
+    'none on the grid (no DST up to phi = 0.76)'
+    >>> phi_dst_text(0.7512, [0.74, 0.76], 0.002)
+    '0.7512 +- 0.002'
+    """
+    phis = np.asarray(grid_phi, dtype=float)
+    phis = phis[np.isfinite(phis)]
+    if not np.isfinite(phi_dst):
+        return f"none on the grid (no DST up to phi = {phis.max():g})" if phis.size else "n/a"
+    if phis.size and phi_dst <= phis.min() + 1e-9:
+        return f"<= {phis.min():g} (DST already at the grid's lowest phi)"
+    return _pm(phi_dst, error)
 
 
 THEORY_CHI2_LIMIT = 2.0
@@ -502,7 +683,7 @@ def _g2_reproduced(summary: StudySummary) -> str:
 
 
 def comparison_table(summary: StudySummary) -> Table:
-    """The study's headline numbers beside the paper's (METHODS.md section 8)."""
+    """The study's headline numbers beside the paper's."""
     p_script = summary.column("p_script")[0]
     n1_script = summary.column("n1_script")[0]
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -513,7 +694,7 @@ def comparison_table(summary: StudySummary) -> Table:
             "sigma_box = mean Gamma_yy",
             _nanmean(summary.column("sigma_box")[0]),
             15.0,
-            "set by the force scale (decision 7)",
+            "set by the force scale F_s (TilingParams.scale = 'sigma_box')",
         ),
         ("|N1-script| / P-script", n1_ratio, "~0", "mean over state points"),
         (
@@ -522,7 +703,12 @@ def comparison_table(summary: StudySummary) -> Table:
             "~1.5",
             "N_v ~ 3000 at N = 2000; LF_DEM frames 1.33-1.48",
         ),
-        ("f_p*", sc.get("f_p_star", float("nan")), 6.5e-4, "calibrated or fixed (decision 13)"),
+        (
+            "f_p*",
+            sc.get("f_p_star", float("nan")),
+            6.5e-4,
+            "calibrated at one grid point or fixed ([calibrate] mode of the study file)",
+        ),
         ("mu_c (theory)", sc.get("mu_c", float("nan")), "mu*(0.80, 100)", ""),
         (
             "lowest simulated mu",
@@ -534,15 +720,25 @@ def comparison_table(summary: StudySummary) -> Table:
         ),
         (
             "phi_DST (theory)",
-            sc.get("phi_dst", float("nan")),
+            phi_dst_text(sc.get("phi_dst", math.nan), summary.phi, sc.get("phi_dst_err", math.nan))
+            if "phi_dst" in sc
+            else "n/a",
             0.785,
             "two DST roots for 0.785 <= phi <= 0.8",
         ),
-        ("simulated mu against sigma", _trend(summary, "mu_sim"), "falls", "Fig. 3"),
-        ("theory mu* against sigma", _trend(summary, "mu_star"), "falls", "Fig. 3"),
+        (
+            "phi_DST (simulation)",
+            phi_dst_text(sc.get("phi_dst_sim", math.nan), summary.phi)
+            if "phi_dst_sim" in sc
+            else "n/a",
+            "",
+            "smallest phi with d ln eta_r / d ln sigma >= 1 between adjacent stresses",
+        ),
+        ("simulated mu against sigma", sigma_trend(summary, "mu_sim"), "falls", "Fig. 3"),
+        ("theory mu* against sigma", sigma_trend(summary, "mu_star"), "falls", "Fig. 3"),
         (
             "paper-route mu* against sigma",
-            _trend(summary, "mu_star_paper"),
+            sigma_trend(summary, "mu_star_paper"),
             "falls",
             "Fig. 3; bare V2, uniform sampling, N_v^3",
         ),
@@ -570,7 +766,7 @@ def comparison_table(summary: StudySummary) -> Table:
                     f"radial fit at (0.76, 10): {label}",
                     summary.column(name)[0][k],
                     ref,
-                    "SI; H, xi, I derived in METHODS.md 8",
+                    "SI; H, xi, I derived from its C, a, b",
                 )
             )
     return Table(("quantity", "this study", "paper", "note"), tuple(rows))
@@ -628,8 +824,17 @@ def build_report(
     report(progress, 1, 3, "stage figures")
     figures, skipped = stage_figures(results, summary)
     tables = _rheology_tables(results, summary)
+    captions = (
+        _rheology_captions(results.load("rheology"), summary)
+        if tables  # the rheology result is there
+        else {}
+    )
     figures = [
-        dataclasses.replace(f, table=tables.get(f.id.removeprefix("rheology_"), f.table))
+        dataclasses.replace(
+            f,
+            table=tables.get(f.id.removeprefix("rheology_"), f.table),
+            caption=captions.get(f.id.removeprefix("rheology_"), f.caption),
+        )
         if f.stage == "rheology"
         else f
         for f in figures
@@ -663,7 +868,7 @@ def build_report(
                 f"sigma in {sorted({p.sigma for p in study.grid})}",
             ),
             ("results", f"{len(results.tasks) - len(missing)} of {len(results.tasks)} complete"),
-            *((k, v) for k, v in summary.scalars.items()),
+            *_overview_scalars(summary),
         ),
     )
     results_table = Table(
@@ -694,6 +899,21 @@ def build_report(
     _write_text(index, page)
     report(progress, 3, 3, f"{len(unique)} figures")
     return index
+
+
+def _overview_scalars(summary: StudySummary) -> list[tuple[str, Any]]:
+    """The study-wide numbers, phi_DST as a value or a bound (:func:`phi_dst_text`)."""
+    sc = summary.scalars
+    rows: list[tuple[str, Any]] = []
+    for key, value in sc.items():
+        if key == "phi_dst":
+            value = phi_dst_text(value, summary.phi, sc.get("phi_dst_err", math.nan))
+        elif key == "phi_dst_sim":
+            value = phi_dst_text(value, summary.phi)
+        elif key == "phi_dst_err":
+            continue
+        rows.append((key, value))
+    return rows
 
 
 def _theory_tables(results: StudyResults, summary: StudySummary) -> list[tuple[str, str, Table]]:

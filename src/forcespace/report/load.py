@@ -167,6 +167,7 @@ def collect_summary(
         scalars.update(
             mu_c=float(flow.mu_c),
             phi_dst=float(flow.phi_dst),
+            phi_dst_err=float(getattr(flow, "phi_dst_err", math.nan)),
             phi_dst_sim=float(getattr(flow, "phi_dst_sim", math.nan)),
             mu_c_simulation=float(getattr(flow, "mu_c_simulation", math.nan) or math.nan),
             eta_prefactor=float(flow.eta_prefactor),

@@ -1,8 +1,10 @@
-"""The paper's numbers, stated beside the report's figures (METHODS.md section 8).
+"""The paper's numbers, stated beside the report's figures.
 
-Every value is from the seed paper (Thomas et al., main text and Supplemental
-Material) unless marked "derived" (METHODS.md 8 derives H, xi and I from the
-paper's fit parameters, and 0 decision 7 / section 0 item 7 the ideal-gas mu*).
+Every value is from the seed paper (Thomas et al., PRL 121, 128002 (2018), main text
+and Supplemental Material) unless marked "derived": H, xi and I from the SI's fit
+parameters C, a, b (the formulas of :mod:`forcespace.correlation.clustering`), and the
+ideal-gas mu* from the free energy of a vertex gas without interactions. The texts cite
+nothing outside the paper and this repository (a test checks the files they name exist).
 
 :data:`PAPER_TEXT` maps a summary column or figure id to one sentence;
 :data:`PAPER_POINT_VALUES` gives point-specific values, keyed by column, as
@@ -40,8 +42,9 @@ PAPER_REFERENCE_LINES: dict[str, float] = {
 
 PAPER_TEXT: dict[str, str] = {
     "sigma_box": "Paper: sigma = Gamma_yy = -Gamma_xx = 15 'as observed' (units not stated); "
-    "forcespace fixes the force scale so that the mean Gamma_yy is 15 (decision 7), so this "
-    "checks the scaling, not the physics.",
+    "forcespace divides each state point's forces by the one constant F_s that makes the mean "
+    "Gamma_yy 15 (TilingParams.scale = 'sigma_box'), so this checks the scaling, not the "
+    "physics.",
     "p_script": "Paper (SI, 'Constraints on the stress'): P-script = Gamma_yx - Gamma_xy = 2 L P, "
     "so mu ~ 2 sigma / P-script when N1-script is small; with sigma = 15 it grows as mu falls "
     "(e.g. about 90 at mu = 0.33). The SI plots it (its 'Observed P' figure) without a value.",
@@ -49,14 +52,13 @@ PAPER_TEXT: dict[str, str] = {
     "state point (N1 ~ 0), so that mu ~ 2 sigma / P-script.",
     "rho_v": "Paper: rho_v = N_v/A with N_v ~ 3000 vertices at N = 2000 (SI); it is the "
     "ideal-gas pressure scale of the vertex gas.",
-    "n_v": "Paper: N_v ~ 3000 at N = 2000 (N_v/N ~ 1.5; LF_DEM frames give 1.33-1.48, "
-    "METHODS.md 10).",
-    "n_v_per_particle": "Paper: N_v ~ 3000 at N = 2000, N_v/N ~ 1.5 (METHODS.md 10 measured "
-    "1.33-1.48 on LF_DEM frames).",
+    "n_v": "Paper: N_v ~ 3000 at N = 2000 (N_v/N ~ 1.5).",
+    "n_v_per_particle": "Paper: N_v ~ 3000 at N = 2000, N_v/N ~ 1.5.",
     "mu_sim": "Paper: mu decreases as phi increases and as sigma increases (main text, "
     "Fig. 3); the lowest simulated mu is mu_c = 0.285.",
-    "mu_tiling": "The tiling box's own mu = Gamma_xy-script / P-script equals the simulated "
-    "mu up to the solvent's share (METHODS.md 0 item 1).",
+    "mu_tiling": "The tiling box's own mu = 2 sigma / P-script is that of the pair forces "
+    "the tiling is built from; the simulated mu also holds the solvent's share of the stress, "
+    "so the two differ by it.",
     "peak_height": "Paper (SI, phi = 0.76, sigma = 10): H = C(e^{1/a} - 1) = 45.352 "
     "(derived from C = 5.17576, a = 0.438877).",
     "xi_hwhm": "Paper (SI, phi = 0.76, sigma = 10): xi = 0.0595 (half-width at half-maximum, "
@@ -70,7 +72,7 @@ PAPER_TEXT: dict[str, str] = {
     "beta = 1; its g2 must overlay the data's (Fig. 2c).",
     "mc_traces": "Paper (SI): N_MC = 25,000 (N_v = 1024) to 50,000 (N_v = 512) "
     "configurations; epsilon settles after about 20,000.",
-    "mu_star_raw": "Ideal-gas limit (derived, METHODS.md 0 item 7): mu* = "
+    "mu_star_raw": "Ideal-gas limit (derived: the minimum of f_p* A(mu) - ln A(mu)): mu* = "
     "(1 + 1/(f_p* sigma^2))^(-1/2) = 0.3572 at f_p* = 6.5e-4, sigma = 15.",
     "mu_star": "Paper: f_p* = 6.5e-4, chosen so that mu*(phi = 0.80, sigma = 100) equals the "
     "simulated mu there; mu* decreases with phi and sigma (Fig. 3).",
@@ -83,7 +85,7 @@ PAPER_TEXT: dict[str, str] = {
     "flow_diagram": "Paper (Fig. 4b): two DST roots for 0.785 <= phi <= 0.8 with "
     "mu_c = mu*(0.80, 100).",
     "g2_comparison": "Paper (Fig. 2c): the g2 of the Monte Carlo vertex gas overlays the "
-    "data's g2 (the test of the box map's orientation, METHODS.md 0 item 3).",
+    "data's g2 (also the test of the box map's orientation: docs/theory.md, 'Orientation').",
     "g2_map": "Paper (Fig. 2a): anisotropic g2(h) with two lobes whose angles change with phi "
     "and sigma, and a sharp clustering peak at h = 0.",
     "radial_fit": "Paper (SI, phi = 0.76, sigma = 10): g2 = 1 + C(exp(1/(a + b h^2)) - 1) with "
@@ -96,7 +98,7 @@ PAPER_TEXT: dict[str, str] = {
     "potential": "Paper: V2 = -ln(g2/g2_radial) plus the hard core (h_HC = 0.02) and a Fermi "
     "cut-off at h_CO = 10, steepness 3.",
     "nv_scaling": "Paper (SI): epsilon(mu, N_v) collapses as N_v^3 over N_v = 128 ... 1024 and "
-    "is extrapolated to N_v ~ 3000 (METHODS.md 0 item 6 doubts the collapse).",
+    "is extrapolated to N_v ~ 3000 (docs/theory.md section 2 measures the paper's protocol).",
     "convergence": "Paper (SI): the mu-averaged epsilon settles for N_MC ~ 20,000.",
     "epsilon": "Paper (SI, phi = 0.79, sigma = 5, mu = 0.33, N_v = 512): the energy per "
     "vertex of uniform configurations.",

@@ -3,7 +3,7 @@
 A :class:`StudySummary` holds, for every state point of the grid (in grid order),
 one value and one standard error per *column* (see :data:`COLUMNS`): the steady
 simulated rheology (stage ``summarize``), frame averages over the force tilings
-(stage ``tile``: the tiling box Gamma_yy = sigma_box (decision 7), the P-script
+(stage ``tile``: the tiling box Gamma_yy = sigma_box (``TilingParams.scale``), the P-script
 P = -(Gamma_xx + Gamma_yy)/2, the N1-script, the vertex density rho_v = N_v/A, the
 tiling's mu), the clustering fit of the radial g2 (stage ``correlate``: H, xi, I,
 C, a, b; SI "Clustering") and the lobe angles, the Monte Carlo run (stage ``mc``)
@@ -38,8 +38,9 @@ __all__ = ["COLUMNS", "Column", "StudySummary", "summarize_point"]
 class Column:
     """One summary column: where it comes from and how it is labelled.
 
-    ``stage`` is the result it is read from; ``label`` a matplotlib label; ``unit``
-    a plain-text unit for the tables.
+    ``stage`` is the result it is read from; ``label`` a matplotlib label (with the unit
+    in brackets where there is one); ``unit`` a plain-text unit for the tables (``F_s``:
+    the tiling's force unit, see :data:`forcespace.report.figures.FORCE_UNIT_NOTE`).
     """
 
     name: str
@@ -57,20 +58,20 @@ COLUMNS: tuple[Column, ...] = (
     Column("frictional_fraction", "summarize", "frictional fraction of contacts"),
     Column("contacts_per_particle", "summarize", "contacts per particle"),
     Column("max_overlap", "summarize", "largest overlap / a"),
-    Column("sigma_box", "tile", r"$\Gamma_{yy}$ (tiling box $\sigma$)", "force scale"),
-    Column("p_script", "tile", r"$\mathcal{P}$ (tiling pressure)", "force scale"),
-    Column("n1_script", "tile", r"$\mathcal{N}_1$ (tiling)", "force scale"),
-    Column("rho_v", "tile", r"$\rho_v = N_v/A$", "1/force scale^2"),
+    Column("sigma_box", "tile", r"$\Gamma_{yy}$ (tiling box $\sigma$) [$F_s$]", "F_s"),
+    Column("p_script", "tile", r"$\mathcal{P}$ (tiling pressure) [$F_s$]", "F_s"),
+    Column("n1_script", "tile", r"$\mathcal{N}_1$ (tiling) [$F_s$]", "F_s"),
+    Column("rho_v", "tile", r"$\rho_v = N_v/A$ [$F_s^{-2}$]", "1/F_s^2"),
     Column("mu_tiling", "tile", r"$\mu$ of the tiling box"),
     Column("n_v", "tile", r"$N_v$"),
     Column("n_v_per_particle", "tile", r"$N_v/N$"),
     Column("stress_ratio", "tile", r"$\Gamma_{yy}/(L\,\sigma_{xy})$ (raw scale ratio)"),
     Column("peak_height", "correlate", r"clustering peak $H$"),
-    Column("xi_hwhm", "correlate", r"clustering width $\xi$ (HWHM)", "force scale"),
-    Column("intensity", "correlate", r"clustering intensity $\mathcal{I}$", "force scale"),
+    Column("xi_hwhm", "correlate", r"clustering width $\xi$ (HWHM) [$F_s$]", "F_s"),
+    Column("intensity", "correlate", r"clustering intensity $\mathcal{I}$ [$F_s$]", "F_s"),
     Column("fit_c", "correlate", "radial fit C"),
     Column("fit_a", "correlate", "radial fit a"),
-    Column("fit_b", "correlate", "radial fit b", "1/force scale^2"),
+    Column("fit_b", "correlate", r"radial fit $b$ [$F_s^{-2}$]", "1/F_s^2"),
     Column("theta_1", "correlate", r"lobe angle $\theta_1$ [deg]", "deg"),
     Column("theta_2", "correlate", r"lobe angle $\theta_2$ [deg]", "deg"),
     Column("mc_mu", "mc", r"$\langle\mu\rangle$ (NPT Monte Carlo; NaN for NVT)"),
@@ -85,7 +86,7 @@ COLUMNS: tuple[Column, ...] = (
         "f_p_star_implied",
         "mc",
         r"$f_p^*$ making the data's box the minimum of $f$",
-        "1/force scale^2",
+        "1/F_s^2",
     ),
     Column("refine_g2_chi2", "refine", r"$\chi^2$/bin of $g_2$ after the inversion"),
     Column("refine_converged", "refine", r"inversion met its $\chi^2$ target (1) or not (0)"),
