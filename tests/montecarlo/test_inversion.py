@@ -482,3 +482,44 @@ def test_a_chain_that_did_not_converge_is_neither_best_nor_kept(monkeypatch):
     np.testing.assert_allclose(rebuilt.v2, (basis.shape.T @ capped).reshape(target.g2.shape))
     with pytest.raises(ParameterError):
         iteration_potential(potential, target, params, history, 3)
+
+
+def test_a_start_table_replaces_the_first_guess_and_is_checked(monkeypatch):
+    """``start_table`` (scripts/inversion_paths.py section 6) is the V0 every sampled
+    potential is built on, in the inversion and in ``iteration_potential``; a table on
+    other bins is refused."""
+    from forcespace.montecarlo import inversion
+
+    rng = np.random.default_rng(4)
+    target = _lobed_target(rng)
+    potential = potential_from_v2(
+        target.x_edges, target.y_edges, np.zeros_like(target.g2), PotentialParams(h_co=5.0)
+    )
+    c = 0.5 * (target.x_edges[1:] + target.x_edges[:-1])
+    table = 2.0 * np.exp(-((np.hypot(c[:, None], c[None, :]) / 1.5) ** 4))
+    sampled_v2: list[np.ndarray] = []
+
+    def fake_sample(current, mc, target_, bins, basis, params, s, seed):
+        sampled_v2.append(np.asarray(current.v2).copy())
+        n = bins.index.size
+        g = SimpleNamespace(chi2_per_dof=5.0, transposed=10.0, mirrored=15.0, n_bins=n,
+                            g_data=np.ones(n), g_data_err=np.ones(n), g_sampled=np.ones(n),
+                            g_sampled_err=np.ones(n))  # fmt: skip
+        return inversion._Sample(
+            np.zeros((4, basis.n_basis)), g, 0.0, 0.0, 0.5, s, True, 0.0
+        )  # fmt: skip
+
+    monkeypatch.setattr(inversion, "_sample", fake_sample)
+    monkeypatch.setattr(inversion, "newton_step", lambda ft, tt: np.zeros(ft.shape[1]))
+    mc = MonteCarloParams(n_vertices=50, ensemble="nvt", mu_init=0.45)
+    params = RefineParams(n_iterations=1, r_min=0.5, r_max=4.0, min_counts=20)
+    _, history = invert_potential(
+        potential, target, mc, params, initial_s=np.zeros((2, 2)), start_table=table
+    )
+    np.testing.assert_allclose(sampled_v2[0], table)
+    rebuilt = iteration_potential(potential, target, params, history, 0, table)
+    np.testing.assert_allclose(rebuilt.v2, table)
+    # without it, the params' start (the ideal gas) is used
+    np.testing.assert_allclose(iteration_potential(potential, target, params, history, 0).v2, 0)
+    with pytest.raises(ParameterError, match="start_table"):
+        invert_potential(potential, target, mc, params, start_table=table[:-1])

@@ -328,6 +328,19 @@ def starting_table(potential: EffectivePotential, target: Any, params: RefinePar
     return np.zeros_like(potential.v2, dtype=float)
 
 
+def _start(
+    potential: EffectivePotential, target: Any, params: RefineParams, table: np.ndarray | None
+) -> np.ndarray:
+    if table is None:
+        return starting_table(potential, target, params)
+    table = np.asarray(table, dtype=float)
+    if table.shape != np.shape(potential.v2):
+        raise ParameterError(
+            f"start_table has shape {table.shape}; the g2 bins are {np.shape(potential.v2)}"
+        )
+    return table.copy()
+
+
 def _tabulate(
     potential: EffectivePotential, target: Any, params: RefineParams, v2: np.ndarray
 ) -> EffectivePotential:
@@ -346,12 +359,13 @@ def iteration_potential(
     params: RefineParams,
     history: InversionHistory,
     k: int,
+    start_table: np.ndarray | None = None,
 ) -> EffectivePotential:
     """The potential the inversion sampled at step ``k`` (the same inputs as it had)."""
     if not 0 <= k < history.coefficients.shape[0]:
         raise ParameterError(f"iteration {k} outside 0..{history.coefficients.shape[0] - 1}")
     basis = _basis(potential, params)
-    start = starting_table(potential, target, params)
+    start = _start(potential, target, params, start_table)
     lam = np.asarray(history.coefficients[k], dtype=float)
     return _tabulate(potential, target, params, start + (basis.shape.T @ lam).reshape(start.shape))
 
@@ -459,13 +473,16 @@ def invert_potential(
     params: RefineParams | None = None,
     progress: ProgressCallback | None = None,
     initial_s: np.ndarray | None = None,
+    start_table: np.ndarray | None = None,
 ) -> tuple[EffectivePotential, InversionHistory]:
     """Invert ``target`` (a PairCorrelation) starting from ``potential`` (kind "data").
 
     ``mc_params`` fixes N_v, sigma and the box (``mu_init``) of the NVT runs, which
     should be the data's own; its sweep counts are replaced by ``params``'. Each
     iteration continues the previous chain (``initial_s`` starts the first). Returns the
-    potential with the lowest chi2 and the history.
+    potential with the lowest chi2 and the history. ``start_table`` (V0 on the g2 bins)
+    replaces ``params.start`` for experiments with other first guesses
+    (``scripts/inversion_paths.py``); the refine stage always uses ``params.start``.
     """
     params = RefineParams() if params is None else params
     if potential.v2.size == 0:
@@ -483,7 +500,7 @@ def invert_potential(
     cell = float(potential.x_edges[1] - potential.x_edges[0]) ** 2
     g_target = np.asarray(target.g2, dtype=float)
     target_t = 0.5 * basis.values @ (g_target.ravel() * n * (n - 1) / area * cell)
-    start = starting_table(potential, target, params)
+    start = _start(potential, target, params, start_table)
     v2 = start.copy()
 
     def tabulated(v2: np.ndarray) -> EffectivePotential:
