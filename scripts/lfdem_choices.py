@@ -29,17 +29,27 @@ default paths of tests/sample_paths.py):
    file's contact force less the dashpot computed from LF_DEM's velocities), against
    the rate LF_DEM wrote for that frame; with P and mu.
 
-Usage (about 20 s): ``.venv/bin/python scripts/lfdem_choices.py``; the printed tables are
-the ones in docs/lfdem.md.
+5. **At forcespace's own sigma = 1 states** (only with ``--sigma1-strain S``): a run of
+   S strain per phi in (0.76, 0.78) (N = 500, sigma = 1, the defaults), then, at its last
+   state (positions, contacts and springs as the run left them), eta_r = sigma/rate, P
+   and mu of the four combinations, each over the default's. This is the change at fixed
+   configuration only: what the choices do to the structure (the contact number) needs
+   runs with them.
+
+Usage (about 10 s; with ``--sigma1-strain 1`` about 10 minutes more on 2 busy cores):
+``.venv/bin/python scripts/lfdem_choices.py``; the printed tables are the ones in
+docs/lfdem.md.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import itertools
 import math
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -226,7 +236,40 @@ def shear_rates(s, base: SuspensionParams) -> dict:
     return out
 
 
+def sigma1_states(strain: float) -> dict:
+    """Per phi: (eta_r, P, mu) per combination at the end of a default sigma = 1 run."""
+    from forcespace.suspension.run import _load_checkpoint, simulate
+
+    out = {}
+    for phi in (0.76, 0.78):
+        p = SuspensionParams(
+            n_particles=500, phi=phi, sigma=1.0, equilibration_strain=strain, n_snapshots=1,
+            checkpoint_interval=strain, seed=1,
+        )  # fmt: skip
+        with tempfile.TemporaryDirectory() as tmp:
+            ck = Path(tmp) / "run.npz"
+            simulate(p, checkpoint=ck)
+            state = _load_checkpoint(ck, p)[0]  # the state the run ended in
+        rows = {}
+        for stress, distance in COMBINATIONS:
+            model = Model.from_params(
+                p.replace(lubrication_stress=stress, lubrication_distance=distance)
+            )
+            ev = Engine(model, "splu").evaluate(state)
+            total = sum(ev.stress.values()) / SIGMA0
+            press = -0.5 * (total[0] + total[2])
+            rows[stress, distance] = (p.sigma / ev.shear_rate, press, total[1] / press)
+        out[phi] = rows
+    return out
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--sigma1-strain", type=float, default=0.0,
+        help="also run section 5 with this strain per phi (default 0: skip it)",
+    )  # fmt: skip
+    args = parser.parse_args()
     par, int_ = sample_files()
     run = load_lfdem(par, int_)
     base = SuspensionParams(n_particles=500, phi=0.76, sigma=10.0, kn=KN)
@@ -271,6 +314,19 @@ def main() -> None:
         press = np.mean([r[combo][1] for r in rates])
         mu = np.mean([r[combo][2] for r in rates])
         print(f"  {combo[0]:18s}  {combo[1]:20s}  {ratio}     {press:7.3f}  {mu:.4f}")
+    if args.sigma1_strain <= 0.0:
+        return
+    print()
+    print(f"5. at forcespace's sigma = 1 states (N = 500, {args.sigma1_strain:g} strain, seed 1)")
+    print("  phi   lubrication_stress  lubrication_distance   eta_r    P      mu     / default")
+    for phi, rows in sigma1_states(args.sigma1_strain).items():
+        ref = rows["dipole", "centre"]
+        for combo, (eta, press, mu) in rows.items():
+            rel = " ".join(f"{v / r:.4f}" for v, r in zip((eta, press, mu), ref))
+            print(
+                f"  {phi:.2f}  {combo[0]:18s}  {combo[1]:20s}  {eta:7.2f} {press:6.3f} "
+                f"{mu:.4f}  {rel}"
+            )
 
 
 if __name__ == "__main__":
