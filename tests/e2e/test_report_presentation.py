@@ -56,10 +56,10 @@ def test_the_page_has_no_raw_latex_outside_verbatim_blocks(tiny_root: Path) -> N
 def test_captions_cite_no_file_or_decision_that_is_not_in_the_repository(
     tiny_root: Path,
 ) -> None:
-    text = _page_text(tiny_root)
+    text = _page_text(tiny_root).replace(str(tiny_root), "")  # the overview names the study
     assert not re.search(r"[Dd]ecision \d", text)
     assert "METHODS" not in text
-    cited = set(re.findall(r"(?<![\w/.])((?:[\w-]+/)*[\w-]+\.(?:md|py|toml))\b", text))
+    cited = set(re.findall(r"(?<![\w/.-])((?:[\w-]+/)*[\w-]+\.(?:md|py|toml))\b", text))
     cited -= {"study.toml"}  # the study file itself, shown in the page
     for name in cited:
         assert (REPO / name).exists() or (tiny_root / name).exists(), name
