@@ -250,3 +250,18 @@ def test_summary_offers_both_mu_estimators() -> None:
     assert out.mu_strain == pytest.approx(np.sum(sxy / press * strain) / np.sum(strain), rel=1e-12)
     assert out.mu_strain != pytest.approx(out.mu, rel=1e-3)
     assert 0 < out.mu_strain_err < 0.1 * out.mu_strain
+
+
+def test_a_run_with_lfdem_choices_holds_the_imposed_stress() -> None:
+    from forcespace.suspension.run import simulate
+
+    p = SuspensionParams(
+        n_particles=40, phi=0.74, sigma=10.0, equilibration_strain=0.02, n_snapshots=1,
+        record_interval=5, solver="splu", lubrication_stress="stresslet",
+        lubrication_distance="radii_sum",
+    )  # fmt: skip
+    t = simulate(p)
+    assert t.rheology.strain[-1] > 0.0
+    assert np.nanmax(t.rheology.stress_error) < 1e-8
+    assert np.nanmax(t.rheology.residual) < 1e-8
+    assert t.params.to_dict()["lubrication_stress"] == "stresslet"
