@@ -48,12 +48,18 @@ def test_a_rise_within_its_errors_says_so_and_a_missing_value_is_named() -> None
     assert text.startswith("falls monotonically in 1 of 2 phi rows")
     empty = _mu_rows({0.76: [NAN, NAN, 0.3]})
     assert sigma_trend(empty, "mu_sim") == "n/a (no phi row with two values)"
+    one_short = _mu_rows({0.76: [NAN, NAN, 0.3], 0.78: [0.5, 0.4, 0.3]})
+    assert sigma_trend(one_short, "mu_sim") == (
+        "falls monotonically in 1 of 1 phi rows; phi = 0.76 not counted (1 of 3 values)"
+    )
 
 
 def test_phi_dst_at_the_lowest_phi_of_the_grid_is_a_bound() -> None:
     assert phi_dst_text(0.72, [0.72, 0.74, 0.76]).startswith("<= 0.72")
     assert phi_dst_text(0.745, [0.72, 0.74, 0.76], 0.003) == "0.745 +- 0.003"
     assert phi_dst_text(NAN, [0.72, 0.76]).startswith("none on the grid")
+    # the lowest row with a mu* curve is 0.74 (0.72 had too few): a bound, its error dropped
+    assert phi_dst_text(0.74, [0.72, 0.74, 0.76], 1e-16).startswith("<= 0.74 (")
     s = _mu_rows({0.76: [0.5, 0.4, 0.3], 0.78: [0.5, 0.4, 0.3]})
     rows = {row[0]: row[1] for row in comparison_table(s).rows}
     assert rows["phi_DST (theory)"] == "<= 0.76 (DST already at the grid's lowest phi)"

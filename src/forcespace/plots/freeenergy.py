@@ -73,11 +73,13 @@ def plot_nv_scaling(curve: FreeEnergyCurve, ax: Any = None, power: float = 3.0) 
     if paper is None:
         raise ValueError("the curve has no paper-estimator samples")
     for k, n in enumerate(paper.n_v):
-        ax.plot(paper.mu, np.abs(paper.epsilon[k]) / float(n) ** power, "o-", label=f"{n}")
+        scale = float(n) ** power
+        ax.errorbar(paper.mu, np.abs(paper.epsilon[k]) / scale, yerr=paper.epsilon_err[k] / scale,
+                    fmt="o-", ms=4, capsize=2, label=f"{n}")  # fmt: skip
     ax.set_yscale("log")
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(rf"$|\epsilon| / N_v^{{{power:g}}}$")
-    ax.legend(title=r"$N_v$", fontsize="small")
+    ax.legend(title=r"$N_v$ ($\pm$ 1 s.e.)", fontsize="small")
     return ax
 
 

@@ -120,7 +120,7 @@ def plot_viscosity(fd: FlowDiagram, ax: Any = None, simulation: bool = True) -> 
     ax.set_xscale("log")
     ax.set_yscale("log")
     _sigma_limits(ax, fd)
-    window = log_window(fd.eta_sim if simulation else None, fd.eta_fine)
+    window = log_window(fd.eta_sim if simulation else None, fd.eta_fine, span=2.0)
     if window is not None:  # the theory diverges where mu* reaches mu_c
         ax.set_ylim(*window)
     ax.set_xlabel(r"$\sigma_{xy}/\sigma_0$")
@@ -172,7 +172,7 @@ def plot_flow_curves(fd: FlowDiagram, ax: Any = None) -> Any:
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_ylim(float(fd.sigma_fine[0]), float(fd.sigma_fine[-1]))
-    window = log_window(fd.gamma_dot_sim, fd.gamma_dot_fine)
+    window = log_window(fd.gamma_dot_sim, fd.gamma_dot_fine, span=2.0)
     if window is not None:  # the theory's rate falls to zero where mu* reaches mu_c
         ax.set_xlim(*window)
     ax.set_xlabel(r"$\dot\gamma/\dot\gamma_0$")

@@ -469,11 +469,14 @@ def sigma_trend(summary: StudySummary, column: str) -> str:
     values, errors = summary.column(column)
     monotone = total = 0
     notes: list[str] = []
+    skipped: list[str] = []
     for phi in np.unique(summary.phi):
         idx = np.flatnonzero(summary.phi == phi)
         idx = idx[np.argsort(summary.sigma[idx])]
         ok = idx[np.isfinite(values[idx])]
         if ok.size < 2:
+            if idx.size >= 2:
+                skipped.append(f"phi = {phi:g} not counted ({ok.size} of {idx.size} values)")
             continue
         total += 1
         v, e, s = values[ok], errors[ok], summary.sigma[ok]
@@ -500,18 +503,22 @@ def sigma_trend(summary: StudySummary, column: str) -> str:
             notes.append(f"phi = {phi:g} has values at {ok.size} of {idx.size} stresses")
     if total == 0:
         return "n/a (no phi row with two values)"
-    return "; ".join([f"falls monotonically in {monotone} of {total} phi rows", *notes])
+    head = f"falls monotonically in {monotone} of {total} phi rows"
+    return "; ".join([head, *notes, *skipped])
 
 
 def phi_dst_text(phi_dst: float, grid_phi: Any, error: float = math.nan) -> str:
     """phi_DST as what the grid can say: a value between grid phis, or a bound.
 
     The threshold is the smallest phi where the largest slope d ln eta/d ln sigma reaches
-    1, interpolated between the grid's phi rows; when the lowest row already has DST it
-    is only a bound (<= that phi), and when no row has it, a bound the other way.
+    1, interpolated between the grid's phi rows; when the lowest row it can use already
+    has DST, it is that row's phi, only a bound (<= that phi), and when no row has it, a
+    bound the other way.
 
     >>> phi_dst_text(0.72, [0.72, 0.74, 0.76])
     "<= 0.72 (DST already at the grid's lowest phi)"
+    >>> phi_dst_text(0.74, [0.72, 0.74, 0.76], 1e-16)
+    '<= 0.74 (DST already at the lowest phi with enough values to tell)'
     >>> phi_dst_text(float("nan"), [0.72, 0.76])
     'none on the grid (no DST up to phi = 0.76)'
     >>> phi_dst_text(0.7512, [0.74, 0.76], 0.002)
@@ -523,6 +530,8 @@ def phi_dst_text(phi_dst: float, grid_phi: Any, error: float = math.nan) -> str:
         return f"none on the grid (no DST up to phi = {phis.max():g})" if phis.size else "n/a"
     if phis.size and phi_dst <= phis.min() + 1e-9:
         return f"<= {phis.min():g} (DST already at the grid's lowest phi)"
+    if np.any(np.isclose(phis, phi_dst, rtol=0.0, atol=1e-9)):  # a row, not a crossing
+        return f"<= {phi_dst:g} (DST already at the lowest phi with enough values to tell)"
     return _pm(phi_dst, error)
 
 
