@@ -12,6 +12,7 @@ import struct
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from forcespace.report import build, figures
@@ -154,6 +155,9 @@ def test_the_viscosity_figure_names_simulation_and_theory_in_its_legend(tiny_roo
     ax = plot_viscosity(flow, ax=Figure().add_subplot())
     lo, hi = ax.get_xlim()  # the stress axis spans the grid's stresses, no more
     assert lo == pytest.approx(float(flow.sigma[0])) and hi == pytest.approx(float(flow.sigma[-1]))
+    eta = flow.eta_sim[np.isfinite(flow.eta_sim) & (flow.eta_sim > 0)]
+    lo, hi = ax.get_ylim()  # and the viscosity axis the simulated viscosities within 2x
+    assert eta.min() / 2.0 <= lo * 1.0001 and hi <= eta.max() * 2.0 * 1.0001, (lo, hi, eta)
 
 
 def test_the_rheology_captions_give_the_law_and_say_there_is_no_wyart_cates_fit(
