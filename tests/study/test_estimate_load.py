@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 import forcespace.estimate as est
+import forcespace.estimate.cache as est_cache
 from forcespace.cli import main
 from forcespace.estimate import (
     References,
@@ -174,14 +175,14 @@ def test_a_cache_measured_under_another_load_is_measured_again(
     assert StageRates.from_json(path.read_text()) == cached
     fresh = dataclasses.replace(cached, machine="fresh", load_avg=(3.0, 3.0, 3.0))
     calls = []
-    monkeypatch.setattr(est, "measure_rates", lambda progress=None: calls.append(1) or fresh)
+    monkeypatch.setattr(est_cache, "measure_rates", lambda progress=None: calls.append(1) or fresh)
 
-    monkeypatch.setattr(est, "machine_load", lambda: ((0.6, 0.5, 0.5), 2))  # 0.3 per core
+    monkeypatch.setattr(est_cache, "machine_load", lambda: ((0.6, 0.5, 0.5), 2))  # 0.3 per core
     got = cached_rates(path)
     assert not got.measured_now and got.rates == cached and not calls
     assert "load of 0.10 per core, 0.30 now" in got.status
 
-    monkeypatch.setattr(est, "machine_load", lambda: ((3.0, 3.0, 3.0), 2))  # 1.5 per core
+    monkeypatch.setattr(est_cache, "machine_load", lambda: ((3.0, 3.0, 3.0), 2))  # 1.5 per core
     kept = cached_rates(path, max_load_change=None)
     assert not kept.measured_now and "stale" in kept.status and "used anyway" in kept.status
     got = cached_rates(path)
