@@ -86,7 +86,10 @@ def _problems(fig: Any) -> list[str]:
     """What a reader would miss on a figure: an axis label, a panel title, a legend."""
     out = []
     suptitle = fig._suptitle.get_text() if fig._suptitle is not None else ""
-    for k, ax in enumerate(figures.data_axes(fig)):
+    panels = figures.data_axes(fig)
+    # small multiples (the same marks on every panel) share the first panel's legend
+    shared = len(panels) > 3 and panels[0].get_legend() is not None
+    for k, ax in enumerate(panels):
         where = f"panel {k} ({ax.get_title() or ax.get_ylabel()!r})"
         if not ax.get_xlabel():
             out.append(f"{where}: no x label")
@@ -94,7 +97,7 @@ def _problems(fig: Any) -> list[str]:
             out.append(f"{where}: no y label")
         if not (ax.get_title() or suptitle):
             out.append(f"{where}: no title")
-        if _marks(ax) >= 2 and ax.get_legend() is None:
+        if _marks(ax) >= 2 and ax.get_legend() is None and not shared:
             out.append(f"{where}: {_marks(ax)} kinds of marks and no legend")
     return out
 
@@ -108,7 +111,7 @@ def drawn(tiny_root: Path) -> list[tuple[list[str], list[str]]]:
     recorded: list[tuple[list[str], list[str]]] = []
     monkeypatch = pytest.MonkeyPatch()
 
-    def record(fig: Any) -> bytes:
+    def record(fig: Any, *args: Any) -> bytes:
         titles = [ax.get_title() for ax in figures.data_axes(fig)]
         recorded.append((_problems(fig), titles))
         return b"\x89PNG\r\n\x1a\n"

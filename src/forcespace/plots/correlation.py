@@ -24,6 +24,7 @@ __all__ = [
     "plot_lobe_profile",
     "plot_measure",
     "plot_radial_fit",
+    "plot_radial_fits",
 ]
 
 
@@ -185,6 +186,24 @@ def plot_radial_fit(
     ax.set_xlim(0.0 if not log else None, h_max)
     ax.legend(fontsize="small")
     return ax
+
+
+def plot_radial_fits(results: Sequence[Any], axes: Sequence[Axes]) -> list[Axes]:
+    """:func:`plot_radial_fit` of each result on its own axes (small multiples), one shared
+    y range; the legend on the first panel only (the marks are the same on every one)."""
+    out = [plot_radial_fit(corr, ax) for corr, ax in zip(results, axes)]
+    lo = min(ax.get_ylim()[0] for ax in out)
+    hi = max(ax.get_ylim()[1] for ax in out)
+    for k, ax in enumerate(out):
+        ax.set_ylim(lo, hi)
+        legend = ax.get_legend()
+        if k and legend is not None:
+            legend.remove()
+        elif legend is not None:
+            for text in legend.get_texts():  # the fit's parameters differ panel to panel
+                if text.get_text().startswith("fit:"):
+                    text.set_text("SI fit form")
+    return out
 
 
 def plot_lobe_profile(corr: Any, ax: Axes | None = None) -> Axes:

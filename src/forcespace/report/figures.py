@@ -97,8 +97,8 @@ def point_title(point: StatePoint) -> str:
 
 
 def data_axes(fig: Any) -> list[Any]:
-    """The axes of ``fig`` that hold data (every axes but the colour bars)."""
-    return [ax for ax in fig.axes if getattr(ax, "_colorbar", None) is None]
+    """The axes of ``fig`` that hold data (every visible axes but the colour bars)."""
+    return [ax for ax in fig.axes if getattr(ax, "_colorbar", None) is None and ax.get_visible()]
 
 
 def _label_panels(fig: Any, titles: Sequence[str]) -> None:
@@ -118,7 +118,9 @@ def _label_panels(fig: Any, titles: Sequence[str]) -> None:
             fig.suptitle(titles[0], fontsize="medium")
 
 
-def render_png(draw: Callable[[Any], None], figsize: tuple[float, float] = (5.2, 3.9)) -> bytes:
+def render_png(
+    draw: Callable[[Any], None], figsize: tuple[float, float] = (5.2, 3.9), dpi: float = DPI
+) -> bytes:
     """Run ``draw(fig)`` on a new Agg figure and return it as PNG bytes (:data:`DPI`)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -126,18 +128,19 @@ def render_png(draw: Callable[[Any], None], figsize: tuple[float, float] = (5.2,
     fig = Figure(figsize=figsize, layout="constrained")
     FigureCanvasAgg(fig)
     draw(fig)
-    return _png(fig)
+    return _png(fig, dpi)
 
 
-def _png(fig: Any) -> bytes:
+def _png(fig: Any, dpi: float = DPI) -> bytes:
     """``fig`` as PNG bytes at :data:`DPI`; palette-quantized above :data:`MAX_PNG_BYTES`.
 
     Colour maps of noisy data compress badly at print resolution (a g2 map is about
     0.8 MB in RGBA); 256 colours are as many as a matplotlib colormap holds, so the
-    quantized image loses nothing a reader sees.
+    quantized image loses nothing a reader sees (fewer, e.g. 64, lose the colour map's
+    rare ends: g2 ~ 0 turned brown).
     """
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=DPI)
+    fig.savefig(buffer, format="png", dpi=dpi)
     png = buffer.getvalue()
     if len(png) <= MAX_PNG_BYTES:
         return png
@@ -173,7 +176,8 @@ class Figure:
     ``panels`` axes; ``results`` are the results of ``sources`` (default: the figure's
     own stage) at the point drawn. ``select`` (default: the results themselves) picks
     the part a plot draws, e.g. a trajectory's last snapshot. ``across_sigma`` draws
-    one panel per sigma at the largest phi: ``plot(results_along_sigma, axes=...)``.
+    one panel per sigma at the largest phi: ``plot(results_along_sigma, axes=...)``;
+    ``every_point`` one panel per grid point (rows phi, columns sigma), the same call.
     ``needs(result)``, if given, returns why the figure does not apply to a result
     (``""`` if it does), e.g. a free-energy curve run without the mechanical route.
     ``title`` and ``table(*arguments)`` replace the default title (:data:`HEADINGS`) and
@@ -185,6 +189,7 @@ class Figure:
     select: Callable[..., tuple[Any, ...]] | None = None
     panels: int = 0
     across_sigma: bool = False
+    every_point: bool = False
     needs: Callable[[Any], str] | None = None
     title: str = ""
     table: Callable[..., Table] | None = None
@@ -227,6 +232,14 @@ def _mechanical_samples(curve: Any) -> str:
     return "" if curve.mechanical is not None else "the curve has no mechanical-route samples"
 
 
+FORCE_UNIT_NOTE = (
+    r"$h$ and $\Gamma$ are in the tiling's force unit $F_s$: the state point's pair forces "
+    r"divided by one constant, chosen so that the mean $\Gamma_{yy}$ of its frames is 15 "
+    "(TilingParams.scale = 'sigma_box', the paper's value; forcespace.tiling.build)."
+)
+"""What the force unit F_s on the force-space axes is (the tile and correlate sections)."""
+
+
 _FREE_ENERGY_PAPER = (
     Figure(_freeenergy.plot_convergence),
     Figure(_freeenergy.plot_epsilon),
@@ -247,6 +260,20 @@ FIGURES: Mapping[str, tuple[Figure, ...]] = MappingProxyType(
         "correlate": (
             Figure(_correlation.plot_g2_map),
             Figure(_correlation.plot_g2_maps, across_sigma=True),
+            Figure(
+                _correlation.plot_g2_maps,
+                every_point=True,
+                title=r"$g_2(\vec h)$ in force space (seed Fig. 2a)",
+                caption="One colour scale for all panels, centred on $g_2$ = 1 (red: more "
+                "vertex pairs than an ideal gas, blue: fewer). " + FORCE_UNIT_NOTE,
+            ),
+            Figure(
+                _correlation.plot_radial_fits,
+                every_point=True,
+                caption="Points: the radial $g_2(h)$ with 1 standard error; line: the SI's fit "
+                "form $1 + C(e^{1/(a + b h^2)} - 1)$ where the fit converged (its parameters in "
+                "the summary tables); dotted: $\\xi$ (HWHM). One y range for all panels.",
+            ),
             Figure(_correlation.plot_lobe_profile),
             Figure(_correlation.plot_radial_fit),
         ),
@@ -297,6 +324,7 @@ HEADINGS: Mapping[str, str] = MappingProxyType(
         "g2_maps": r"$g_2(\vec h)$ across $\sigma$ (seed Fig. 2a)",
         "lobe_profile": r"Angular profile of $g_2$ and the lobe angles",
         "radial_fit": r"Radial $g_2(h)$ and the clustering fit (SI)",
+        "radial_fits": r"Radial $g_2(h)$ and the clustering fit (SI)",
         "potential": r"Effective potential $\beta V(\vec h)$ (seed Fig. 2b)",
         "potential_cuts": r"$\beta V$ along rays of $\vec h$",
         "mu_histogram": r"Distribution of the Monte Carlo box parameter $\mu$",
@@ -318,13 +346,6 @@ HEADINGS: Mapping[str, str] = MappingProxyType(
 )
 """A figure's heading by plot name (the page's title and, for a study-wide figure
 without one, the panel's title)."""
-
-FORCE_UNIT_NOTE = (
-    r"$h$ and $\Gamma$ are in the tiling's force unit $F_s$: the state point's pair forces "
-    r"divided by one constant, chosen so that the mean $\Gamma_{yy}$ of its frames is 15 "
-    "(TilingParams.scale = 'sigma_box', the paper's value; forcespace.tiling.build)."
-)
-"""What the force unit F_s on the force-space axes is (the tile and correlate sections)."""
 
 
 def _title(name: str) -> str:
@@ -384,6 +405,8 @@ def stage_figures(
         for figure in entries:
             if figure.across_sigma:
                 outcome = [_sequence_figure(results, stage, figure)]
+            elif figure.every_point:
+                outcome = [_grid_figure(results, stage, figure)]
             else:
                 outcome = [_point_figure(results, summary, stage, figure, p) for p in points]
             for item in outcome:
@@ -479,6 +502,56 @@ def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> Repor
         if stage == "correlate"
         else "",
         table=table,
+    )
+
+
+GRID_PANEL = (2.7, 2.3)
+"""Size of one panel of an every-point figure [in]."""
+
+GRID_MAX_PX = 2000
+"""Widest every-point figure [px]: a wide grid is drawn at a lower dpi (7 columns of sigma:
+about 100 dpi, still 285 dpi printed at a page's width of 7 in), so that 28 noisy g2 maps
+stay near 400 kB."""
+
+
+def _grid_figure(results: StudyResults, stage: str, figure: Figure) -> ReportFigure | str:
+    """Small multiples: ``figure`` at every grid point, rows phi (ascending), columns sigma."""
+    phis = sorted({p.phi for p in results.grid})
+    sigmas = sorted({p.sigma for p in results.grid})
+    points = sorted(results.grid, key=lambda p: (p.phi, p.sigma))
+    tasks = [results.task(stage, p) for p in points]
+    absent = [t.label for t in tasks if not is_complete(t.path)]
+    if absent:
+        return f"{stage}.plot_{figure.name}: result missing ({', '.join(absent)})"
+    loaded = [results.load(stage, p) for p in points]
+    cells = {(phis.index(p.phi), sigmas.index(p.sigma)) for p in points}
+    width = GRID_PANEL[0] * len(sigmas) + 0.8
+    height = GRID_PANEL[1] * len(phis) + 0.4
+
+    def draw(fig: Any) -> None:
+        grid = fig.subplots(len(phis), len(sigmas), squeeze=False)
+        for (i, j), ax in np.ndenumerate(grid):
+            ax.set_visible((i, j) in cells)
+        figure.plot(loaded, axes=[ax for ax in grid.ravel() if ax.get_visible()])
+        _label_panels(fig, [point_title(p) for p in points])
+
+    png = render_png(draw, (width, height), dpi=min(DPI, GRID_MAX_PX / width))
+    keys = tuple(t.key for t in tasks)
+    return ReportFigure(
+        id=_slug(f"{stage}_{figure.name}_every_point"),
+        title=f"{figure.title or _title(figure.name)}, at every state point "
+        r"(rows: $\phi$, columns: $\sigma/\sigma_0$)",
+        section=stage,
+        png=png,
+        stage=stage,
+        keys=keys,
+        params=tasks[0].params.canonical_json(),
+        paper=PAPER_TEXT.get(figure.name, PAPER_TEXT.get(figure.name.removesuffix("s"), "")),
+        table=Table(
+            ("panel", "phi", "sigma", "result key"),
+            tuple((i + 1, p.phi, p.sigma, k) for i, (p, k) in enumerate(zip(points, keys))),
+        ),
+        caption=figure.caption,
     )
 
 
