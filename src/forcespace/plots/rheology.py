@@ -190,22 +190,29 @@ def plot_flow_diagram(fd: FlowDiagram, ax: Any = None) -> Any:
                label="DST region (theory)")  # fmt: skip
     for k in range(fd.dst_roots.shape[1]):
         ax.errorbar(fd.phi, fd.dst_roots[:, k], yerr=np.nan_to_num(fd.dst_roots_err[:, k]),
-                    fmt="o", color="C0", label="theory" if k == 0 else None)  # fmt: skip
+                    fmt="o", c="C0", label="DST roots (theory)" if not k else None)  # fmt: skip
         if fd.dst_roots_sim is not None:
             ax.plot(fd.phi, fd.dst_roots_sim[:, k], "s", mfc="none", color="C1",
-                    label="simulation" if k == 0 else None)  # fmt: skip
+                    label="DST roots (simulation)" if k == 0 else None)  # fmt: skip
+    lo, hi = float(fd.sigma_fine[0]), float(fd.sigma_fine[-1])
+
+    def shown(y: Any) -> bool:  # a line with a point in the window (else no legend entry)
+        y = np.asarray(y, dtype=float)
+        return bool(np.any(np.isfinite(y) & (y >= lo) & (y <= hi)))
+
     if fd.dst_line_wc is not None and fd.phi_line is not None:
-        for k in range(fd.dst_line_wc.shape[1]):
+        drawn = [k for k in range(fd.dst_line_wc.shape[1]) if shown(fd.dst_line_wc[:, k])]
+        for k in drawn:
             ax.plot(fd.phi_line, fd.dst_line_wc[:, k], "-", color="C2",
-                    label="Wyart-Cates DST" if k == 0 else None)  # fmt: skip
-        if fd.sigma_sj_wc is not None:
+                    label="Wyart-Cates DST" if k == drawn[0] else None)  # fmt: skip
+        if fd.sigma_sj_wc is not None and shown(fd.sigma_sj_wc):
             ax.plot(fd.phi_line, fd.sigma_sj_wc, "--", color="C3", label="Wyart-Cates SJ")
     jam = fd.jammed
     if np.any(jam):
         pj, sj = np.meshgrid(fd.phi, fd.sigma, indexing="ij")
         ax.plot(pj[jam], sj[jam], "x", color="k", label=r"$\mu^* \leq \mu_c$")
     ax.set_yscale("log")
-    ax.set_ylim(float(fd.sigma_fine[0]), float(fd.sigma_fine[-1]))
+    ax.set_ylim(lo, hi)
     ax.set_xlabel(r"$\phi$")
     ax.set_ylabel(r"$\sigma_{xy}/\sigma_0$")
     ax.legend(fontsize="x-small")
