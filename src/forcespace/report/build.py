@@ -40,6 +40,7 @@ from forcespace.report.figures import (
     FORCE_UNIT_NOTE,
     ReportFigure,
     Table,
+    force_unit_note,
     render_png,
     stage_figures,
     state_table,
@@ -861,8 +862,14 @@ def build_report(
         unique.append(fig)
         _write_text(out / "figures" / f"{fig.id}.png", fig.png)
     _write_text(out / "summary.csv", _summary_csv(summary))
+    note = FORCE_UNIT_NOTE
+    if results.has("tile") and results.grid:
+        note = force_unit_note(results.task("tile", results.grid[0]).params)
+    unique = [
+        dataclasses.replace(f, caption=f.caption.replace(FORCE_UNIT_NOTE, note)) for f in unique
+    ]
     sections = [
-        (heading, intro, [f for f in unique if f.section == key])
+        (heading, intro.replace(FORCE_UNIT_NOTE, note), [f for f in unique if f.section == key])
         for key, heading, intro in SECTIONS
     ]
     study = results.study

@@ -237,7 +237,31 @@ FORCE_UNIT_NOTE = (
     r"divided by one constant, chosen so that the mean $\Gamma_{yy}$ of its frames is 15 "
     "(TilingParams.scale = 'sigma_box', the paper's value; forcespace.tiling.build)."
 )
-"""What the force unit F_s on the force-space axes is (the tile and correlate sections)."""
+"""What the force unit F_s on the force-space axes is (the tile and correlate sections),
+for the default tiling; :func:`force_unit_note` says it for a study's own."""
+
+
+def force_unit_note(params: Any) -> str:
+    """:data:`FORCE_UNIT_NOTE` for a study's tiling parameters (``TilingParams``).
+
+    >>> from types import SimpleNamespace
+    >>> force_unit_note(SimpleNamespace(scale="fixed", force_scale=2.0))[-61:]
+    'divided by the fixed force_scale = 2 F0 (TilingParams.scale).'
+    """
+    scale = getattr(params, "scale", "sigma_box")
+    head = r"$h$ and $\Gamma$ are in the tiling's force unit $F_s$: the state point's pair forces "
+    if scale == "sigma_box" and getattr(params, "sigma_box", 15.0) == 15.0:
+        return FORCE_UNIT_NOTE
+    if scale == "sigma_box":
+        return (
+            head + r"divided by one constant, chosen so that the mean $\Gamma_{yy}$ of its "
+            f"frames is {params.sigma_box:g} (TilingParams.scale = 'sigma_box'; the paper's is 15)."
+        )
+    if scale == "imposed_stress":
+        return head + "divided by the imposed shear stress (TilingParams.scale = 'imposed_stress')."
+    return (
+        head + f"divided by the fixed force_scale = {params.force_scale:g} F0 (TilingParams.scale)."
+    )
 
 
 _FREE_ENERGY_PAPER = (
