@@ -162,7 +162,7 @@ def _bash(command: str, cwd: Path, what: str) -> str:
 
 
 def test_the_documented_array_range_is_the_studys_last_point(workdir: Path) -> None:
-    """docs/cluster.md's command prints paper.toml's last point number (35 points: 34)."""
+    """docs/cluster.md's command prints paper.toml's last point number (31 points: 30)."""
     from forcespace.study.config import load_study
     from forcespace.study.pipeline import REGISTRY
 

@@ -72,7 +72,7 @@ def test_estimate_scales_with_size_and_strain() -> None:
     base = estimate_study(paper, RATES, lfdem)
     assert {s.stage for s in base.stages} >= {"simulate", "tile", "correlate", "mc", "freeenergy"}
     assert base.total_core_hours == pytest.approx(sum(s.core_hours for s in base.stages))
-    # Simulation: 35 points, 21 strain units each, 2000 particles
+    # Simulation: 31 points, 21 strain units each, 2000 particles
     expected = (
         sum(
             21.0 * lfdem_steps_per_strain(p.phi, p.sigma, 1e-3) * 2e-3 * 10.0**SIMULATE_EXPONENT
@@ -109,7 +109,7 @@ def test_estimate_command_with_a_rates_file(
     args = ["estimate", str(study_path("paper")), "--rates", str(rates), "--reuse"]
     assert main(args) == 0
     out = capsys.readouterr().out
-    assert "paper: 35 state points" in out and "total" in out and "LF_DEM" in out
+    assert "paper: 31 state points" in out and "total" in out and "LF_DEM" in out
     assert "used anyway" in out and "rates as timed" in out
     rates.write_text("{not json", encoding="utf-8")
     assert main(args) == 2
@@ -230,3 +230,36 @@ def test_vertex_rates_follow_the_two_measured_sizes() -> None:
     slow, fast = estimate_study(paper, RATES), estimate_study(paper, timed)
     assert fast.stage("mc").core_hours < slow.stage("mc").core_hours
     assert fast.stage("simulate").core_hours == pytest.approx(slow.stage("simulate").core_hours)
+
+
+# Points measured to shear-jam or stall in forcespace's model (docs/studies.md, "Points
+# that shear-jam"; benchmarks/steps_per_strain.py): no shipped study may hold them.
+JAMMED = {(0.80, 100.0), (0.80, 50.0), (0.80, 20.0), (0.79, 100.0)}
+
+
+@pytest.mark.parametrize("name", ["paper", "workstation"])
+def test_shipped_studies_calibrate_at_a_grid_point_that_flows(name: str) -> None:
+    """issue 17 item 7: the calibration and mu_c points are in the grid, and no point of
+    the grid is one measured to jam (a jammed point fails its chain, and the final
+    study-wide job of docs/cluster.md would never start)."""
+    study = _load(name)
+    grid = {(p.phi, p.sigma) for p in study.grid}
+    assert not grid & JAMMED
+    cal = study.params_for("calibrate")
+    rheo = study.params_for("rheology")
+    assert (cal.point_phi, cal.point_sigma) in grid or cal.mode == "fixed"
+    assert (rheo.mu_c_phi, rheo.mu_c_sigma) in grid
+    # the densest point at the grid's largest stress
+    top = max(p.sigma for p in study.grid)
+    assert rheo.mu_c_sigma == top
+    assert rheo.mu_c_phi == max(p.phi for p in study.grid if p.sigma == top)
+
+
+def test_the_workstation_study_is_the_papers_grid_at_n_500() -> None:
+    ws = _load("workstation")
+    sim = ws.params_for("simulate", ws.grid[0])
+    assert sim.n_particles == 500 and ws.replicas == 1
+    rows = {phi: sorted(p.sigma for p in ws.grid if p.phi == phi) for phi in (0.76, 0.77, 0.78)}
+    assert all(r == [1, 2, 5, 10, 20, 50, 100] for r in rows.values())
+    assert sorted(p.sigma for p in ws.grid if p.phi == 0.79) == [1, 2, 5, 10, 20]
+    assert len(ws.grid) == 26

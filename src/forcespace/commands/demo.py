@@ -28,7 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="folder for results/ and report/ (default: ./forcespace-demo)",
     )
     parser.add_argument(
-        "--study", default="demo", help="shipped study to run: demo (default), tiny or paper"
+        "--study",
+        default="demo",
+        help="shipped study to run: demo (default), tiny, workstation or paper",
     )
     parser.add_argument(
         "--scheduler",

@@ -38,7 +38,9 @@ HELP = "run a study (every stage at every state point), skipping finished tasks"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``forcespace run``."""
     parser.add_argument(
-        "study", type=Path, help="the study file (TOML), or a shipped study: tiny, demo, paper"
+        "study",
+        type=Path,
+        help="the study file (TOML), or a shipped study: tiny, demo, workstation, paper",
     )
     parser.add_argument(
         "--root",

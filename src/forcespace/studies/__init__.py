@@ -1,15 +1,17 @@
-"""Study files shipped with forcespace: ``tiny``, ``demo`` and ``paper``.
+"""Study files shipped with forcespace: ``tiny``, ``demo``, ``workstation`` and ``paper``.
 
 * ``tiny``: every stage in seconds (the end-to-end tests; not physics);
-* ``demo``: a few hundred particles on a 3 x 3 grid, about ten minutes on a 2-core
+* ``demo``: 200 particles on a 2 x 3 grid that reaches DST, 11-27 minutes on a 2-core
   laptop (``forcespace demo``);
+* ``workstation``: the paper's grid at N = 500 (the points that flow), about 2 hours on
+  2 cores by ``forcespace estimate``;
 * ``paper``: the paper's study (N = 2000, phi in {0.76, ..., 0.80}, sigma/sigma0 in
   {1, 2, 5, 10, 20, 50, 100}, 200 snapshots per state point, N_v physical).
 
 >>> study_path("tiny").name
 'tiny.toml'
 >>> sorted(available_studies())
-['demo', 'paper', 'tiny']
+['demo', 'paper', 'tiny', 'workstation']
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ def available_studies() -> tuple[str, ...]:
 
 
 def study_path(name: str) -> Path:
-    """Path of the shipped study file ``name`` (``"tiny"``, ``"demo"`` or ``"paper"``).
+    """Path of the shipped study file ``name`` (one of :func:`available_studies`).
 
     Raises :class:`~forcespace.errors.ParameterError` naming the known studies.
     """
