@@ -53,6 +53,9 @@ COLUMNS: tuple[Column, ...] = (
     Column("eta_r", "summarize", r"$\eta_r$", "eta0"),
     Column("shear_rate", "summarize", r"$\dot\gamma/\dot\gamma_0$", "gamma_dot0"),
     Column("mu_sim", "summarize", r"$\mu = \sigma_{xy}/P$ (simulation)"),
+    Column(
+        "mu_strain", "summarize", r"$\mu = \langle\sigma_{xy}/P\rangle_\gamma$ (LF_DEM's tables)"
+    ),
     Column("pressure", "summarize", r"$P/\sigma_0$ (simulation)", "sigma0"),
     Column("n1", "summarize", r"$N_1/\sigma_0$ (simulation)", "sigma0"),
     Column("frictional_fraction", "summarize", "frictional fraction of contacts"),
@@ -180,6 +183,10 @@ def _from_summarize(r: Any) -> dict[str, tuple[float, float]]:
         "eta_r": (_f(r.eta_r), _f(r.eta_r_err)),
         "shear_rate": (_f(r.shear_rate), _f(r.shear_rate_err)),
         "mu_sim": (_f(r.mu), _f(r.mu_err)),
+        "mu_strain": (
+            _f(getattr(r, "mu_strain", math.nan)),
+            _f(getattr(r, "mu_strain_err", math.nan)),
+        ),
         "pressure": (_f(r.pressure), _f(r.pressure_err)),
         "n1": (_f(r.n1), _f(r.n1_err)),
         "frictional_fraction": (_f(r.frictional_fraction), _f(r.frictional_fraction_err)),
