@@ -31,7 +31,9 @@ def _counted(stage: str, figure: Figure, calls: collections.Counter[tuple[str, s
 
 
 def _expected_calls(results: StudyResults, stage: str, figure: Figure) -> int:
-    if figure.across_sigma or figure.every_point or not results.is_point_stage(stage):
+    if figure.across_sigma or figure.across_phi or figure.every_point:
+        return 1
+    if not results.is_point_stage(stage):
         return 1
     return len(representative_points(results.grid))
 
@@ -56,7 +58,7 @@ def test_every_figure_of_the_table_draws_on_the_tiny_study(tiny_root: Path) -> N
     assert skipped == []
     expected: collections.Counter[tuple[str, str]] = collections.Counter()
     for stage, figs in FIGURES.items():
-        for f in figs:  # a plot may serve two figures (g2 maps across sigma, at every point)
+        for f in figs:  # a plot may serve several figures (g2 maps across sigma, phi, all)
             expected[(stage, f.name)] += _expected_calls(results, stage, f)
     assert dict(calls) == expected
     assert len(figures) == sum(expected.values())

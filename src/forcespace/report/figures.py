@@ -177,6 +177,8 @@ class Figure:
     own stage) at the point drawn. ``select`` (default: the results themselves) picks
     the part a plot draws, e.g. a trajectory's last snapshot. ``across_sigma`` draws
     one panel per sigma at the largest phi: ``plot(results_along_sigma, axes=...)``;
+    ``across_phi`` one panel per phi at the largest sigma that every phi row holds (the
+    paper's Fig. 2a), the same call;
     ``every_point`` one panel per grid point (rows phi, columns sigma), the same call.
     ``needs(result)``, if given, returns why the figure does not apply to a result
     (``""`` if it does), e.g. a free-energy curve run without the mechanical route.
@@ -189,6 +191,7 @@ class Figure:
     select: Callable[..., tuple[Any, ...]] | None = None
     panels: int = 0
     across_sigma: bool = False
+    across_phi: bool = False
     every_point: bool = False
     needs: Callable[[Any], str] | None = None
     title: str = ""
@@ -284,6 +287,7 @@ FIGURES: Mapping[str, tuple[Figure, ...]] = MappingProxyType(
         "correlate": (
             Figure(_correlation.plot_g2_map),
             Figure(_correlation.plot_g2_maps, across_sigma=True),
+            Figure(_correlation.plot_g2_maps, across_phi=True),
             Figure(
                 _correlation.plot_g2_maps,
                 every_point=True,
@@ -427,7 +431,7 @@ def stage_figures(
             continue
         points: Sequence[StatePoint | None] = reps if results.is_point_stage(stage) else (None,)
         for figure in entries:
-            if figure.across_sigma:
+            if figure.across_sigma or figure.across_phi:
                 outcome = [_sequence_figure(results, stage, figure)]
             elif figure.every_point:
                 outcome = [_grid_figure(results, stage, figure)]
@@ -488,14 +492,35 @@ def _point_figure(
     )
 
 
+def sequence_points(grid: Sequence[StatePoint], along: str) -> tuple[list[StatePoint], str]:
+    """The points of an ``across_sigma`` (``along = "sigma"``: every sigma at the largest
+    phi) or ``across_phi`` figure (every phi at the largest sigma that every phi row
+    holds, else the largest sigma), in order, and the fixed coordinate as text.
+
+    >>> grid = [StatePoint(f, s) for f in (0.76, 0.79) for s in (1, 20, 100)][:-1]
+    >>> points, fixed = sequence_points(grid, "phi")
+    >>> [p.label for p in points], fixed.endswith("= 20")
+    (['phi0.76_sigma20', 'phi0.79_sigma20'], True)
+    """
+    if along == "sigma":
+        phi = max(p.phi for p in grid)
+        points = sorted((p for p in grid if p.phi == phi), key=lambda p: p.sigma)
+        return points, f"$\\phi$ = {phi:g} (the grid's largest)"
+    rows = {p.phi for p in grid}
+    shared = [s for s in {p.sigma for p in grid} if {p.phi for p in grid if p.sigma == s} == rows]
+    sigma = max(shared) if shared else max(p.sigma for p in grid)
+    points = sorted((p for p in grid if p.sigma == sigma), key=lambda p: p.phi)
+    return points, f"$\\sigma/\\sigma_0$ = {sigma:g}"
+
+
 def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> ReportFigure | str:
-    """A multi-panel plot across sigma at the largest phi."""
-    phi = max(p.phi for p in results.grid)
-    points = sorted((p for p in results.grid if p.phi == phi), key=lambda p: p.sigma)
+    """A multi-panel plot across sigma at the largest phi, or across phi at one sigma."""
+    along = "sigma" if figure.across_sigma else "phi"
+    points, fixed = sequence_points(results.grid, along)
     tasks = [results.task(stage, p) for p in points]
     absent = [t.label for t in tasks if not is_complete(t.path)]
     if absent:
-        return f"{stage}.plot_{figure.name}: result missing ({', '.join(absent)})"
+        return f"{stage}.plot_{figure.name}_across_{along}: result missing ({', '.join(absent)})"
     loaded = [results.load(stage, p) for p in points]
     png = _render(
         dataclasses.replace(figure, size=(3.6 * len(loaded) + 0.6, 3.4)),
@@ -508,10 +533,15 @@ def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> Repor
         ("panel", "phi", "sigma", "result key"),
         tuple((i + 1, p.phi, p.sigma, k) for i, (p, k) in enumerate(zip(points, keys))),
     )
+    varied = (
+        r"$\sigma/\sigma_0$ = " + ", ".join(f"{p.sigma:g}" for p in points)
+        if along == "sigma"
+        else r"$\phi$ = " + ", ".join(f"{p.phi:g}" for p in points)
+    )
+    fixed_id = f"phi{points[0].phi:g}" if along == "sigma" else f"sigma{points[0].sigma:g}"
     return ReportFigure(
-        id=_slug(f"{stage}_{figure.name}_phi{phi:g}"),
-        title=f"{figure.title or _title(figure.name)}, at $\\phi$ = {phi:g} (the grid's "
-        r"largest), $\sigma/\sigma_0$ = " + ", ".join(f"{p.sigma:g}" for p in points),
+        id=_slug(f"{stage}_{figure.name}_{fixed_id}"),
+        title=f"{figure.title or _title(figure.name)}, at {fixed}, {varied}",
         caption=figure.caption
         or "One colour scale for all panels, centred on $g_2$ = 1 (red: more vertex pairs "
         "than an ideal gas, blue: fewer); the clustering peak at $h$ = 0 saturates it. "
