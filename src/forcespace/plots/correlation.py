@@ -14,6 +14,7 @@ from matplotlib.axes import Axes
 from matplotlib.colors import Normalize, TwoSlopeNorm
 
 from forcespace.correlation.clustering import g2_model
+from forcespace.plots.axes import axes_or_new
 
 __all__ = [
     "FORCE_UNIT",
@@ -65,12 +66,7 @@ MEASURES: dict[str, tuple[str, Any, Any]] = {
 }
 
 
-def _axes(ax: Axes | None) -> Axes:
-    if ax is not None:
-        return ax
-    import matplotlib.pyplot as plt
-
-    return plt.figure().add_subplot()
+_axes = axes_or_new
 
 
 def g2_norm(

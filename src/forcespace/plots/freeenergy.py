@@ -11,14 +11,9 @@ from typing import Any
 import numpy as np
 
 from forcespace.freeenergy.curve import FreeEnergyCurve
+from forcespace.plots.axes import axes_or_new
 
-
-def _axes(ax: Any) -> Any:
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots()
-    return ax
+_axes = axes_or_new
 
 
 def plot_epsilon(curve: FreeEnergyCurve, ax: Any = None, n_v: int | None = None, **kw: Any) -> Any:

@@ -7,17 +7,13 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 
+from forcespace.plots.axes import axes_or_new
 from forcespace.plots.correlation import FORCE_UNIT
 
 __all__ = ["plot_g2_comparison", "plot_mu_histogram", "plot_mu_trajectory"]
 
 
-def _axes(ax: Axes | None) -> Axes:
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots()
-    return ax
+_axes = axes_or_new
 
 
 def plot_mu_trajectory(run: Any, ax: Axes | None = None, **kw: Any) -> Axes:

@@ -13,17 +13,13 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.colors import TwoSlopeNorm
 
+from forcespace.plots.axes import axes_or_new
 from forcespace.plots.correlation import FORCE_UNIT
 
 __all__ = ["plot_potential", "plot_potential_cuts"]
 
 
-def _axes(ax: Axes | None) -> Axes:
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots()
-    return ax
+_axes = axes_or_new
 
 
 def plot_potential(

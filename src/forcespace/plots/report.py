@@ -20,15 +20,13 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 
+from forcespace.plots.axes import axes_or_new
+
 __all__ = ["plot_mc_traces", "plot_state"]
 
 
-def _axes(ax: Axes | None) -> Axes:
-    if ax is not None:
-        return ax
-    import matplotlib.pyplot as plt
-
-    return plt.figure(figsize=(5.0, 3.8)).add_subplot()
+def _axes(ax: Any = None) -> Any:
+    return axes_or_new(ax, figsize=(5.0, 3.8))
 
 
 def _colours(n: int) -> list[Any]:

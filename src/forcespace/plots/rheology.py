@@ -10,15 +10,10 @@ from typing import Any
 
 import numpy as np
 
+from forcespace.plots.axes import axes_or_new
 from forcespace.rheology.diagram import FlowDiagram
 
-
-def _axes(ax: Any) -> Any:
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots()
-    return ax
+_axes = axes_or_new
 
 
 def _legend(ax: Any, extra: list[tuple[str, str, str]], **kw: Any) -> None:

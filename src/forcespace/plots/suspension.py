@@ -9,13 +9,9 @@ from typing import Any
 
 import numpy as np
 
+from forcespace.plots.axes import axes_or_new
 
-def _axes(ax: Any) -> Any:
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots()
-    return ax
+_axes = axes_or_new
 
 
 def plot_rheology(trajectory: Any, ax: Any = None, **kw: Any) -> Any:

@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 
+from forcespace.plots.axes import axes_or_new
+
 __all__ = ["plot_implied_f_p_star", "plot_theory_vs_simulation"]
 
 ROUTES: tuple[tuple[str, str, str], ...] = (
@@ -29,12 +31,8 @@ ROUTES: tuple[tuple[str, str, str], ...] = (
 """(summary column, marker, legend label) of the theory routes drawn."""
 
 
-def _axes(ax: Axes | None) -> Axes:
-    if ax is not None:
-        return ax
-    import matplotlib.pyplot as plt
-
-    return plt.figure(figsize=(5.0, 3.8)).add_subplot()
+def _axes(ax: Any = None) -> Any:
+    return axes_or_new(ax, figsize=(5.0, 3.8))
 
 
 def _zero_nan(errors: np.ndarray) -> np.ndarray:

@@ -11,17 +11,14 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection, PolyCollection
 
+from forcespace.plots.axes import axes_or_new
 from forcespace.plots.correlation import FORCE_UNIT
 
 __all__ = ["plot_force_network", "plot_tiling"]
 
 
-def _axes(ax: Axes | None) -> Axes:
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(figsize=(6, 6))
-    return ax
+def _axes(ax: Any = None) -> Any:
+    return axes_or_new(ax, figsize=(6, 6))
 
 
 def plot_force_network(snapshot: Any, ax: Axes | None = None, *, width: float = 3.0) -> Axes:
