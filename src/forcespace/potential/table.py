@@ -59,6 +59,21 @@ def _hard_core(r2: float, h_hc2: float) -> float:
     return np.expm1(x)
 
 
+@njit(cache=True, inline="always")
+def _cell(
+    dx: float, dy: float, x0: float, y0: float, inv_dx: float, inv_dy: float, table: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """The bilinear cell of (dx, dy): its fractions (u, v) and its four corner nodes."""
+    fx = (dx - x0) * inv_dx
+    fy = (dy - y0) * inv_dy
+    ix = int(fx)
+    iy = int(fy)
+    return (
+        fx - ix, fy - iy, table[ix, iy], table[ix + 1, iy], table[ix, iy + 1],
+        table[ix + 1, iy + 1],
+    )  # fmt: skip
+
+
 @njit(cache=True)
 def pair_energy(dx: float, dy: float, args: TableArgs) -> float:
     """V(dx, dy) of one pair (see the module docstring), 0 beyond the cut-off.
@@ -72,16 +87,7 @@ def pair_energy(dx: float, dy: float, args: TableArgs) -> float:
         return 0.0
     if r2 < disk_d2:
         return np.inf
-    fx = (dx - x0) * inv_dx
-    fy = (dy - y0) * inv_dy
-    ix = int(fx)
-    iy = int(fy)
-    u = fx - ix
-    v = fy - iy
-    t00 = table[ix, iy]
-    t10 = table[ix + 1, iy]
-    t01 = table[ix, iy + 1]
-    t11 = table[ix + 1, iy + 1]
+    u, v, t00, t10, t01, t11 = _cell(dx, dy, x0, y0, inv_dx, inv_dy, table)
     e = (1.0 - v) * (t00 + u * (t10 - t00)) + v * (t01 + u * (t11 - t01))
     if hc_amplitude != 0.0:
         if r2 == 0.0:
@@ -100,16 +106,7 @@ def pair_energy_gradient(dx: float, dy: float, args: TableArgs) -> tuple[float, 
     r2 = dx * dx + dy * dy
     if r2 >= cutoff2 or r2 < disk_d2:
         return 0.0, 0.0
-    fx = (dx - x0) * inv_dx
-    fy = (dy - y0) * inv_dy
-    ix = int(fx)
-    iy = int(fy)
-    u = fx - ix
-    v = fy - iy
-    t00 = table[ix, iy]
-    t10 = table[ix + 1, iy]
-    t01 = table[ix, iy + 1]
-    t11 = table[ix + 1, iy + 1]
+    u, v, t00, t10, t01, t11 = _cell(dx, dy, x0, y0, inv_dx, inv_dy, table)
     gx = inv_dx * ((1.0 - v) * (t10 - t00) + v * (t11 - t01))
     gy = inv_dy * ((1.0 - u) * (t01 - t00) + u * (t11 - t10))
     if hc_amplitude != 0.0 and r2 > 0.0:
