@@ -72,7 +72,6 @@ DEFAULTS = {
 # written. Each entry: (file under src/forcespace, value) -> why it is not forcespace.paper.
 NOT_MOVED = {
     ("suspension/laws.py", 15.0): "the 4/15 of Jeffrey-Onishi's Y^A_11, not sigma_box",
-    ("estimate.py", 15.0): "rate probes at the paper's box (to move: another session's file)",
     ("plots/montecarlo.py", 0.3572): "the ideal-gas marker (to move)",
     ("report/build.py", 15.0): "the report's paper column (to move: report/ is edited elsewhere)",
     ("report/build.py", 6.5e-4): "the report's paper column (to move)",

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from forcespace.io.hdf5 import is_complete
+from forcespace.paper import SIGMA_BOX
 from forcespace.plots import correlation as _correlation
 from forcespace.plots import freeenergy as _freeenergy
 from forcespace.plots import montecarlo as _montecarlo
@@ -253,7 +254,7 @@ def force_unit_note(params: Any) -> str:
     """
     scale = getattr(params, "scale", "sigma_box")
     head = r"$h$ and $\Gamma$ are in the tiling's force unit $F_s$: the state point's pair forces "
-    if scale == "sigma_box" and getattr(params, "sigma_box", 15.0) == 15.0:
+    if scale == "sigma_box" and getattr(params, "sigma_box", SIGMA_BOX) == SIGMA_BOX:
         return FORCE_UNIT_NOTE
     if scale == "sigma_box":
         return (
