@@ -57,6 +57,18 @@ class ResistiveForces(NamedTuple):
     slip: np.ndarray  # (E,) slip velocity v_s [gamma_dot0 a]
 
 
+@njit(cache=True, inline="always")
+def _store_form(coef, k, form):
+    """Row ``k`` of a (P, 6) form table: (X, A, B, C, c1, c2) of lubrication_form."""
+    x, aa, bb, cc, c1, c2 = form
+    coef[k, 0] = x
+    coef[k, 1] = aa
+    coef[k, 2] = bb
+    coef[k, 3] = cc
+    coef[k, 4] = c1
+    coef[k, 5] = c2
+
+
 @njit(cache=True)
 def pair_terms(pos, radii, pair_i, pair_j, shift, cell, xi_t, law):  # pragma: no cover - compiled
     """Geometry, contact state machine and the position-dependent pair forces.
@@ -132,13 +144,7 @@ def pair_terms(pos, radii, pair_i, pair_j, shift, cell, xi_t, law):  # pragma: n
         fr = repulsion_magnitude(a1, a2, h, debye)
         f_rep[k, 0] = fr * nx
         f_rep[k, 1] = fr * ny
-        x, aa, bb, cc, c1, c2 = lubrication_form(a1, a2, r, c_n, c_l, tangential)
-        coef[k, 0] = x
-        coef[k, 1] = aa
-        coef[k, 2] = bb
-        coef[k, 3] = cc
-        coef[k, 4] = c1
-        coef[k, 5] = c2
+        _store_form(coef, k, lubrication_form(a1, a2, r, c_n, c_l, tangential))
     return PairTerms(normal, branch, gap, active, coef, f_spring, f_rep, tq_spring, xi_new, st_new)
 
 
@@ -287,13 +293,7 @@ def contact_distance_forms(coef, gap, radii, pair_i, pair_j, free, delta, tangen
         a2 = radii[pair_j[k]]
         c_n = 1.0 / (gap[k] + delta)
         c_l = math.log(c_n) if c_n > 1.0 else 0.0
-        x, aa, bb, cc, c1, c2 = lubrication_form(a1, a2, a1 + a2, c_n, c_l, tangential)
-        out[k, 0] = x
-        out[k, 1] = aa
-        out[k, 2] = bb
-        out[k, 3] = cc
-        out[k, 4] = c1
-        out[k, 5] = c2
+        _store_form(out, k, lubrication_form(a1, a2, a1 + a2, c_n, c_l, tangential))
     return out
 
 
