@@ -114,9 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         gem(point, pot_params, bins, args)
     if 6 in sections:
         eps, width = (float(x) for x in args.imc_gem.split(","))
-        xc = 0.5 * (np.asarray(point.pot.x_edges)[1:] + np.asarray(point.pot.x_edges)[:-1])
-        r = np.hypot(xc[:, None], xc[None, :])
-        table = eps * np.exp(-((r / width) ** args.gem_exponent))
+        table = eps * np.exp(-((radius_grid(point) / width) ** args.gem_exponent))
         title = (
             f"6. Inverse Monte Carlo from eps exp(-(|h|/s)^{args.gem_exponent:g}), "
             f"eps {eps:g}, s {width:g}"
@@ -125,6 +123,14 @@ def main(argv: list[str] | None = None) -> int:
     if sections & {2, 3}:
         inverse_monte_carlo(point, refine, bins, args, sections)
     return 0
+
+
+def radius_grid(point) -> np.ndarray:
+    """|h| at the centres of the g2 bins (the potential tables' nodes)."""
+    xe = np.asarray(point.pot.x_edges, dtype=float)
+    ye = np.asarray(point.pot.y_edges, dtype=float)
+    xc, yc = 0.5 * (xe[1:] + xe[:-1]), 0.5 * (ye[1:] + ye[:-1])
+    return np.hypot(xc[:, None], yc[None, :])
 
 
 def row(run, c, n_v: int) -> str:
@@ -139,10 +145,8 @@ def row(run, c, n_v: int) -> str:
 def salr(point, pmf, pot_params, bins, args) -> None:
     from forcespace.potential.invert import potential_from_v2
 
-    xe = np.asarray(point.pot.x_edges, dtype=float)
-    ye = np.asarray(point.pot.y_edges, dtype=float)
-    xc, yc = 0.5 * (xe[1:] + xe[:-1]), 0.5 * (ye[1:] + ye[:-1])
-    r = np.hypot(xc[:, None], yc[None, :])
+    xe, ye = point.pot.x_edges, point.pot.y_edges
+    r = radius_grid(point)
     bump = np.maximum(0.0, 1.0 - np.abs(r - args.salr_centre) / args.salr_width)
     print(
         f"\n## 4. V = alpha (-ln g2) + beta Lambda((|h| - {args.salr_centre:g})/"
@@ -165,10 +169,8 @@ def gem(point, pot_params, bins, args) -> None:
     from forcespace.montecarlo.compare import sampled_pair_correlation
     from forcespace.potential.invert import potential_from_v2
 
-    xe = np.asarray(point.pot.x_edges, dtype=float)
-    ye = np.asarray(point.pot.y_edges, dtype=float)
-    xc, yc = 0.5 * (xe[1:] + xe[:-1]), 0.5 * (ye[1:] + ye[:-1])
-    r = np.hypot(xc[:, None], yc[None, :])
+    xe, ye = point.pot.x_edges, point.pot.y_edges
+    r = radius_grid(point)
     n = args.gem_exponent
     top = np.asarray(point.corr.g2).max()
     print(f"\n## 5. V = eps exp(-(|h|/s)^{n:g}) + the paper's core, {args.sweeps} sweeps")
