@@ -62,9 +62,23 @@ class Params:
     def validate(self) -> None:
         """Raise :class:`ParameterError` if any field is out of range."""
 
+    KEY_NEUTRAL: ClassVar[Mapping[str, object]] = {}
+    """Fields added after results were keyed, each with the value that reproduces the
+    behaviour from before it existed, ``{field: old value}``: :meth:`to_dict` (so every
+    content key and the stored canonical JSON) leaves such a field out while it holds
+    that value and that value is its default, so adding the field changed no key. A
+    field whose default changes is always written."""
+
     def to_dict(self) -> dict[str, Any]:
-        """Plain-data view (nested params become dicts, tuples become lists)."""
-        return _plain(dataclasses.asdict(self))
+        """Plain-data view (nested params become dicts, tuples become lists), without the
+        :attr:`KEY_NEUTRAL` fields at their old value."""
+        data = _plain(dataclasses.asdict(self))
+        if self.KEY_NEUTRAL:
+            defaults = {f.name: f.default for f in dataclasses.fields(self)}
+            for name, old in self.KEY_NEUTRAL.items():
+                if data.get(name) == old and defaults[name] == old:
+                    del data[name]
+        return data
 
     def canonical_json(self) -> str:
         """Canonical JSON of the parameters (sorted keys, no whitespace), for hashing."""

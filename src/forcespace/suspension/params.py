@@ -60,6 +60,13 @@ class SuspensionParams(Params):
 
     ``control = "stress"`` (the paper's protocol) imposes ``sigma``; ``control = "rate"``
     imposes ``shear_rate`` (then ``sigma`` only sets the automatic k_n).
+
+    The lubrication choices at their old values stay out of the keys (:attr:`KEY_NEUTRAL`):
+
+    >>> "lubrication_stress" in SuspensionParams().to_dict()
+    False
+    >>> SuspensionParams(lubrication_stress="stresslet").to_dict()["lubrication_stress"]
+    'stresslet'
     """
 
     STAGE: ClassVar[str] = "suspension"
@@ -106,11 +113,7 @@ class SuspensionParams(Params):
     # at a1 + a2 and the lever arms a_k acting on non-affine velocities).
     lubrication_distance: Literal["centre", "radii_sum"] = "centre"
 
-    #: Fields added after results were keyed, each with the value that reproduces the
-    #: behaviour from before it existed: :meth:`to_dict` (so every content key and the
-    #: stored canonical JSON) leaves such a field out while it holds that value and that
-    #: value is its default, so adding the field changed no key. A field whose default
-    #: changes is always written.
+    #: Added after results were keyed (Params.KEY_NEUTRAL): left out of every key at these.
     KEY_NEUTRAL: ClassVar[dict[str, object]] = {
         "lubrication_stress": "dipole",
         "lubrication_distance": "centre",
@@ -155,21 +158,6 @@ class SuspensionParams(Params):
         require_positive("checkpoint_interval", self.checkpoint_interval)
         require_choice("lubrication_stress", self.lubrication_stress, ("dipole", "stresslet"))
         require_choice("lubrication_distance", self.lubrication_distance, ("centre", "radii_sum"))
-
-    def to_dict(self) -> dict[str, object]:
-        """Plain-data view without the :attr:`KEY_NEUTRAL` fields at their old value.
-
-        >>> "lubrication_stress" in SuspensionParams().to_dict()
-        False
-        >>> SuspensionParams(lubrication_stress="stresslet").to_dict()["lubrication_stress"]
-        'stresslet'
-        """
-        data = super().to_dict()
-        defaults = {f.name: f.default for f in dataclasses.fields(self)}
-        for name, old in self.KEY_NEUTRAL.items():
-            if data.get(name) == old and defaults[name] == old:
-                del data[name]
-        return data
 
     @property
     def stress_controlled(self) -> bool:
