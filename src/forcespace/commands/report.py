@@ -2,6 +2,9 @@
 
 A thin layer over :func:`forcespace.report.build_report`; the study file is
 ``--study``, else ``STUDY_DIR/study.toml``, else the only ``*.toml`` in the folder.
+``--points`` says where the per-point figures are drawn: at every grid point (``all``,
+the default) or at the points nearest the paper's examples (``representative``: a
+large study's report stays a few MB).
 """
 
 from __future__ import annotations
@@ -25,13 +28,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--partial", action="store_true", help="draw what exists even if results are missing"
     )
+    parser.add_argument(
+        "--points",
+        choices=("all", "representative"),
+        default="all",
+        help="where the per-point figures are drawn: at every grid point (default), or only "
+        "at the points nearest the paper's examples (a large study's report stays a few MB)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Build the report and print where it is."""
     from forcespace.report import build_report
 
-    index = build_report(args.root, args.study, allow_missing=args.partial)
+    index = build_report(args.root, args.study, allow_missing=args.partial, points=args.points)
     n_figures = len(list((index.parent / "figures").glob("*.png")))
     print(f"report: {index} ({n_figures} figures)")
     return 0

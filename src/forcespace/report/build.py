@@ -12,6 +12,11 @@ study of ``root`` (nothing else), summarizes them per state point
 * ``<root>/report/figures/<id>.png``: every figure, named in the page;
 * ``<root>/report/summary.csv``: the per-point summary table.
 
+Each stage's per-point figures are drawn at every grid point (``points="all"``, the
+default) or only at the representative points (``points="representative"``: the
+grid points nearest the paper's examples; a large study's report stays a few MB);
+the page groups them by state point under each stage.
+
 By default a study with a missing or incomplete result is refused
 (:class:`~forcespace.errors.DataFormatError` naming the first one); with
 ``allow_missing=True`` the report is drawn from what exists and lists the rest.
@@ -38,8 +43,10 @@ from forcespace.io.hdf5 import is_complete
 from forcespace.progress import ProgressCallback, report
 from forcespace.report.figures import (
     FORCE_UNIT_NOTE,
+    POINT_CHOICES,
     ReportFigure,
     Table,
+    figure_points,
     force_unit_note,
     render_png,
     stage_figures,
@@ -815,8 +822,15 @@ def build_report(
     *,
     allow_missing: bool = False,
     progress: ProgressCallback | None = None,
+    points: str = "all",
 ) -> Path:
-    """Build ``<root>/report/index.html`` from the study's results; return its path."""
+    """Build ``<root>/report/index.html`` from the study's results; return its path.
+
+    ``points`` (:data:`~forcespace.report.figures.POINT_CHOICES`): where the per-point
+    figures are drawn, ``"all"`` grid points or the ``"representative"`` ones.
+    """
+    if points not in POINT_CHOICES:
+        raise ValueError(f"points = {points!r}: expected one of {', '.join(POINT_CHOICES)}")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -832,7 +846,7 @@ def build_report(
     report(progress, 0, 3, "summary")
     summary = collect_summary(results)
     report(progress, 1, 3, "stage figures")
-    figures, skipped = stage_figures(results, summary)
+    figures, skipped = stage_figures(results, summary, points=points)
     tables = _rheology_tables(results, summary)
     captions = (
         _rheology_captions(results.load("rheology"), summary)
@@ -861,6 +875,9 @@ def build_report(
         seen.add(fig.id)
         unique.append(fig)
         _write_text(out / "figures" / f"{fig.id}.png", fig.png)
+    for stale in (out / "figures").glob("*.png"):  # an earlier report's (other --points)
+        if stale.stem not in seen:
+            stale.unlink()
     _write_text(out / "summary.csv", _summary_csv(summary))
     note = FORCE_UNIT_NOTE
     if results.has("tile") and results.grid:
@@ -884,6 +901,7 @@ def build_report(
                 f"sigma in {sorted({p.sigma for p in study.grid})}",
             ),
             ("results", f"{len(results.tasks) - len(missing)} of {len(results.tasks)} complete"),
+            ("per-point figures", _points_text(results, points)),
             *_overview_scalars(summary),
         ),
     )
@@ -915,6 +933,18 @@ def build_report(
     _write_text(index, page)
     report(progress, 3, 3, f"{len(unique)} figures")
     return index
+
+
+def _points_text(results: StudyResults, points: str) -> str:
+    """Where the per-point figures are drawn, for the overview."""
+    drawn = figure_points(results.grid, points)
+    if points == "all":
+        return f"at every state point ({len(drawn)}; forcespace report --points all)"
+    return (
+        f"at {len(drawn)} of {len(results.grid)} state points, those nearest the paper's "
+        f"examples: {', '.join(p.label for p in drawn)} (forcespace report --points "
+        "representative; --points all draws every point)"
+    )
 
 
 def _overview_scalars(summary: StudySummary) -> list[tuple[str, Any]]:

@@ -8,10 +8,12 @@ of the numbers behind it.
 Stage figures are declared, not found: :data:`FIGURES` maps a stage of
 :data:`forcespace.study.pipeline.PIPELINE` to its :class:`Figure` entries, each a plot
 function of :mod:`forcespace.plots` and what it draws (which results, which part of
-them). A per-point figure is drawn at the study's representative state points
-(:func:`representative_points`: the grid points nearest the paper's examples (0.76,
-10), (0.79, 5) and (0.80, 100)); an ``across_sigma`` figure gets the results along
-sigma at the largest phi, one panel each. A figure whose results are not there yet
+them). A per-point figure is drawn at every grid point (``points="all"``) or only at
+the study's representative state points (``points="representative"``,
+:func:`representative_points`: the grid points nearest the paper's examples (0.76,
+10), (0.79, 5) and (0.80, 100)), which keeps a large study's report a few MB; an
+``across_sigma`` figure gets the results along sigma at the largest phi, one panel
+each. A figure whose results are not there yet
 (a partial report) is listed in ``skipped``; a figure that fails raises: a broken
 figure is a bug, not a line in the report.
 """
@@ -44,11 +46,14 @@ from forcespace.study.config import StatePoint
 
 __all__ = [
     "FIGURES",
+    "POINT_CHOICES",
     "Figure",
     "ReportFigure",
     "Table",
+    "figure_points",
     "render_png",
     "representative_points",
+    "sequence_points",
     "stage_figures",
 ]
 
@@ -58,6 +63,10 @@ PAPER_EXAMPLES: tuple[tuple[float, float], ...] = ((0.76, 10.0), (0.79, 5.0), (0
 DPI = 200
 """Resolution of the report's PNGs: a 5.2 x 3.9 in figure is 1040 x 780 px (print quality;
 the page shows it at half size, sharp on high-density screens)."""
+
+POINT_CHOICES: tuple[str, ...] = ("all", "representative")
+"""Where the per-point figures are drawn (:func:`figure_points`): at every grid point, or
+only at the :func:`representative_points` (a 26-point study's report stays a few MB)."""
 
 MAX_PNG_BYTES = 300_000
 """A PNG larger than this (a noisy colour map) is stored with a 256-colour palette."""
@@ -90,6 +99,7 @@ class ReportFigure:
     paper: str = ""
     table: Table | None = None
     caption: str = ""  # what the marks are, in the page's words ($...$ maths allowed)
+    point: StatePoint | None = None  # the state point of a per-point figure (page groups)
 
 
 def point_title(point: StatePoint) -> str:
@@ -166,6 +176,24 @@ def representative_points(grid: Sequence[StatePoint]) -> tuple[StatePoint, ...]:
         if best not in out:
             out.append(best)
     return tuple(out)
+
+
+def figure_points(grid: Sequence[StatePoint], points: str = "all") -> tuple[StatePoint, ...]:
+    """The state points the per-point figures are drawn at (:data:`POINT_CHOICES`):
+    ``"all"``, every grid point in order of phi then sigma; ``"representative"``, the
+    :func:`representative_points`.
+
+    >>> grid = [StatePoint(f, s) for f in (0.80, 0.76) for s in (100, 10)]
+    >>> [p.label for p in figure_points(grid)]
+    ['phi0.76_sigma10', 'phi0.76_sigma100', 'phi0.8_sigma10', 'phi0.8_sigma100']
+    >>> len(figure_points(grid, "representative"))
+    3
+    """
+    if points == "all":
+        return tuple(sorted(grid, key=lambda p: (p.phi, p.sigma)))
+    if points == "representative":
+        return representative_points(grid)
+    raise ValueError(f"points = {points!r}: expected one of {', '.join(POINT_CHOICES)}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -288,7 +316,11 @@ FIGURES: Mapping[str, tuple[Figure, ...]] = MappingProxyType(
         "correlate": (
             Figure(_correlation.plot_g2_map),
             Figure(_correlation.plot_g2_maps, across_sigma=True),
-            Figure(_correlation.plot_g2_maps, across_phi=True),
+            Figure(
+                _correlation.plot_g2_maps,
+                across_phi=True,
+                title=r"$g_2(\vec h)$ across $\phi$ (seed Fig. 2a)",
+            ),
             Figure(
                 _correlation.plot_g2_maps,
                 every_point=True,
@@ -418,15 +450,18 @@ def stage_figures(
     results: StudyResults,
     summary: StudySummary,
     table: Mapping[str, Sequence[Figure]] = FIGURES,
+    points: str = "representative",
 ) -> tuple[list[ReportFigure], list[str]]:
-    """The figures of ``table`` (default :data:`FIGURES`) for the study's stages.
+    """The figures of ``table`` (default :data:`FIGURES`) for the study's stages, the
+    per-point ones at :func:`figure_points` ``(grid, points)`` (``build_report`` passes
+    its own choice, by default ``"all"``).
 
     Also returns ``skipped``: a line for each figure not drawn because its results are
     missing (a partial report) or it does not apply (:attr:`Figure.needs`).
     """
     figures: list[ReportFigure] = []
     skipped: list[str] = []
-    reps = representative_points(results.grid)
+    reps = figure_points(results.grid, points)
     for stage, entries in table.items():
         if not results.has(stage):
             continue
@@ -490,18 +525,33 @@ def _point_figure(
         paper=PAPER_TEXT.get(figure.name, ""),
         table=table,
         caption=figure.caption,
+        point=point,
     )
+
+
+ACROSS_PHI_PANELS = 3
+"""Panels of the ``across_phi`` figure: the paper's Fig. 2a shows three phi."""
 
 
 def sequence_points(grid: Sequence[StatePoint], along: str) -> tuple[list[StatePoint], str]:
     """The points of an ``across_sigma`` (``along = "sigma"``: every sigma at the largest
-    phi) or ``across_phi`` figure (every phi at the largest sigma that every phi row
+    phi) or ``across_phi`` figure (the phi rows at the largest sigma that every phi row
     holds, else the largest sigma), in order, and the fixed coordinate as text.
+
+    Across phi, a grid of more than :data:`ACROSS_PHI_PANELS` phi rows gives three, as
+    the paper's Fig. 2a: the lowest, the middle one (the lower of two) and the highest,
+    and the text says so.
 
     >>> grid = [StatePoint(f, s) for f in (0.76, 0.79) for s in (1, 20, 100)][:-1]
     >>> points, fixed = sequence_points(grid, "phi")
     >>> [p.label for p in points], fixed.endswith("= 20")
     (['phi0.76_sigma20', 'phi0.79_sigma20'], True)
+    >>> grid = [StatePoint(f, 10) for f in (0.76, 0.77, 0.78, 0.79)]
+    >>> points, fixed = sequence_points(grid, "phi")
+    >>> [p.phi for p in points]
+    [0.76, 0.77, 0.79]
+    >>> print(fixed.split("; ")[1])
+    3 of the 4 $\\phi$ rows: the lowest, the middle and the highest
     """
     if along == "sigma":
         phi = max(p.phi for p in grid)
@@ -511,7 +561,12 @@ def sequence_points(grid: Sequence[StatePoint], along: str) -> tuple[list[StateP
     shared = [s for s in {p.sigma for p in grid} if {p.phi for p in grid if p.sigma == s} == rows]
     sigma = max(shared) if shared else max(p.sigma for p in grid)
     points = sorted((p for p in grid if p.sigma == sigma), key=lambda p: p.phi)
-    return points, f"$\\sigma/\\sigma_0$ = {sigma:g}"
+    fixed = f"$\\sigma/\\sigma_0$ = {sigma:g}"
+    if len(points) > ACROSS_PHI_PANELS:
+        n = len(points)
+        points = [points[0], points[(n - 1) // 2], points[-1]]
+        fixed += f"; 3 of the {n} $\\phi$ rows: the lowest, the middle and the highest"
+    return points, fixed
 
 
 def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> ReportFigure | str:

@@ -1,9 +1,12 @@
 """Write the report as one self-contained HTML page (PNGs inlined as base64 data URIs).
 
-The page holds, in order: the overview (study, grid, study-wide numbers), one
-section per stage (its figures, each with the paper's value, its provenance and
-its table), the list of figures that could not be drawn, every result file, the
-study file and the software versions. Every figure is also named by its file
+The page holds, in order: the overview (study, grid, study-wide numbers), its
+contents (a link to each section and to each state point of a section), one
+section per stage (its study-wide figures, then its per-point figures grouped by
+state point, each group under its own heading with links to the others; each
+figure with the paper's value, its provenance and its table), the list of figures
+that could not be drawn, every result file, the study file and the software
+versions. Every figure is also named by its file
 under ``figures/`` (``data-file`` attribute and caption), so a reader can find it.
 """
 
@@ -15,8 +18,9 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from forcespace.report.figures import ReportFigure, Table
+from forcespace.report.figures import ReportFigure, Table, point_title
 from forcespace.report.mathtext import math_html, math_text
+from forcespace.study.config import StatePoint
 
 __all__ = ["format_value", "render_html"]
 
@@ -34,6 +38,9 @@ th{background:#f3f3f3}
 pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.8em}
 details{font-size:.8em}
 td.flag{color:#b00000;background:#ffe5e5;font-weight:600}
+nav{font-size:.85em}nav li{margin:.15em 0}
+.points{font-size:.85em;margin:.3em 0 1em 0}
+h3{font-size:1.1em;margin-top:1.5em}
 """
 
 
@@ -92,6 +99,65 @@ def _figure(fig: ReportFigure) -> str:
     )
 
 
+def _anchor(text: str) -> str:
+    """An HTML id from free text (letters, digits, ``-``, ``_``, ``.``)."""
+    return "".join(c if c.isalnum() or c in "-_." else "-" for c in text).strip("-")
+
+
+def _by_point(
+    figures: Sequence[ReportFigure],
+) -> tuple[list[ReportFigure], list[tuple[StatePoint, list[ReportFigure]]]]:
+    """A section's study-wide figures, and its per-point ones grouped by state point
+    (points in order of phi, then sigma; figures in the section's order)."""
+    study = [f for f in figures if f.point is None]
+    groups: dict[StatePoint, list[ReportFigure]] = {}
+    for f in figures:
+        if f.point is not None:
+            groups.setdefault(f.point, []).append(f)
+    return study, sorted(groups.items(), key=lambda item: (item[0].phi, item[0].sigma))
+
+
+def _point_links(section: str, points: Sequence[StatePoint]) -> str:
+    return ", ".join(
+        f'<a href="#{_anchor(f"{section}-{p.label}")}">{math_html(point_title(p))}</a>'
+        for p in points
+    )
+
+
+def _section(number: int, heading: str, intro: str, figures: Sequence[ReportFigure]) -> str:
+    """One stage's section: study-wide figures first, then one group per state point."""
+    key = f"s{number}"
+    study, groups = _by_point(figures)
+    parts = [f'<h2 id="{key}">{math_html(heading)}</h2>']
+    if intro:
+        parts.append(f"<p>{math_html(intro)}</p>")
+    parts.extend(_figure(f) for f in study)
+    points = [p for p, _ in groups]
+    for point, group in groups:
+        parts.append(
+            f'<h3 id="{_anchor(f"{key}-{point.label}")}">{math_html(heading)}: at '
+            f"{math_html(point_title(point))}</h3>"
+        )
+        if len(points) > 1:
+            parts.append(f'<p class="points">state points: {_point_links(key, points)}</p>')
+        parts.extend(_figure(f) for f in group)
+    return "\n".join(parts)
+
+
+def _contents(sections: Sequence[tuple[str, str, Sequence[ReportFigure]]]) -> str:
+    """Links to every section with figures and, under it, to each of its state points."""
+    items = []
+    for number, (heading, _, figures) in enumerate(sections):
+        if not figures:
+            continue
+        points = [p for p, _ in _by_point(figures)[1]]
+        sub = f"<br>state points: {_point_links(f's{number}', points)}" if points else ""
+        items.append(
+            f'<li><a href="#s{number}">{math_html(heading)}</a> ({len(figures)} figures){sub}</li>'
+        )
+    return f"<nav><h2>Contents</h2><ul>{''.join(items)}</ul></nav>" if items else ""
+
+
 def render_html(
     *,
     title: str,
@@ -122,6 +188,7 @@ def render_html(
         _table(overview),
     ]
     parts.extend(f"<p>{math_html(n)}</p>" for n in notes)
+    parts.append(_contents(sections))
     if comparison is not None:
         parts.append("<h2>This study against the paper</h2>")
         parts.append(_table(comparison))
@@ -130,13 +197,9 @@ def render_html(
         if intro:
             parts.append(f"<p>{math_html(intro)}</p>")
         parts.append(_table(table))
-    for heading, intro, figures in sections:
-        if not figures:
-            continue
-        parts.append(f"<h2>{math_html(heading)}</h2>")
-        if intro:
-            parts.append(f"<p>{math_html(intro)}</p>")
-        parts.extend(_figure(f) for f in figures)
+    for number, (heading, intro, figures) in enumerate(sections):
+        if figures:
+            parts.append(_section(number, heading, intro, figures))
     if skipped:
         parts.append("<h2>Figures not drawn</h2><ul>")
         parts.extend(f"<li>{html.escape(s)}</li>" for s in skipped)
