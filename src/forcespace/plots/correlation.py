@@ -173,7 +173,13 @@ def plot_radial_fit(
         model = g2_model(hh, fit.c, fit.a, fit.b) - (1.0 if log else 0.0)
         label = f"fit: C={fit.c:.3g}, a={fit.a:.3g}, b={fit.b:.3g}"
         ax.plot(hh, model, "-", lw=1.2, label=label)
-        ax.axvline(fit.xi_hwhm, ls=":", lw=0.8, color="k", label=rf"$\xi$ = {fit.xi_hwhm:.3g}")
+        ax.axvline(
+            fit.xi_hwhm,
+            ls=":",
+            lw=0.8,
+            color="k",
+            label=rf"$\xi$ = {fit.xi_hwhm:.3g} {FORCE_UNIT} (HWHM)",
+        )
     if log:
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -186,12 +192,22 @@ def plot_radial_fit(
 
 def plot_radial_fits(results: Sequence[Any], axes: Sequence[Axes]) -> list[Axes]:
     """:func:`plot_radial_fit` of each result on its own axes (small multiples), one shared
-    y range; the legend on the first panel only (the marks are the same on every one)."""
+    logarithmic y range (the peak grows from g2 ~ 3 to a few hundred across a grid: on a
+    shared linear axis the weak panels are flat lines); the legend on the first panel only
+    (the marks are the same on every one)."""
     out = [plot_radial_fit(corr, ax) for corr, ax in zip(results, axes)]
-    lo = min(ax.get_ylim()[0] for ax in out)
-    hi = max(ax.get_ylim()[1] for ax in out)
+    shown = []
+    for corr in results:
+        sel = corr.r_centres <= 2.0 * corr.clustering.fit_h_max
+        y = np.asarray(corr.g2_radial[sel], dtype=float)
+        top = y + np.nan_to_num(np.asarray(corr.g2_radial_err[sel], dtype=float))
+        shown.append((y[np.isfinite(y) & (y > 0)], top[np.isfinite(top)]))
+    low = [y.min() for y, _ in shown if y.size]
+    high = [t.max() for _, t in shown if t.size]
     for k, ax in enumerate(out):
-        ax.set_ylim(lo, hi)
+        if low and high:
+            ax.set_yscale("log")
+            ax.set_ylim(0.8 * min(low), 1.25 * max(high))
         legend = ax.get_legend()
         if k and legend is not None:
             legend.remove()
@@ -199,6 +215,8 @@ def plot_radial_fits(results: Sequence[Any], axes: Sequence[Axes]) -> list[Axes]
             for text in legend.get_texts():  # the fit's parameters differ panel to panel
                 if text.get_text().startswith("fit:"):
                     text.set_text("SI fit form")
+                elif text.get_text().startswith(r"$\xi$"):
+                    text.set_text(r"$\xi$ (HWHM)")
     return out
 
 
@@ -213,10 +231,10 @@ def plot_lobe_profile(corr: Any, ax: Axes | None = None) -> Axes:
     )
     grid = np.linspace(0.0, np.pi, 721)
     ax.plot(np.rad2deg(grid), lob.smooth_profile(grid), "-", lw=1.2, label="smoothed")
-    for k, theta in enumerate((lob.theta_1, lob.theta_2)):
-        if np.isfinite(theta):
+    for k, (theta, ls) in enumerate(((lob.theta_1, ":"), (lob.theta_2, "--"))):
+        if np.isfinite(theta):  # a line style each, so the legend tells them apart
             ax.axvline(
-                theta, ls=":", color="k", lw=0.8, label=rf"$\theta_{k + 1}$ = {theta:.0f}$^\circ$"
+                theta, ls=ls, color="k", lw=0.8, label=rf"$\theta_{k + 1}$ = {theta:.0f}$^\circ$"
             )
     ax.set_xlabel(r"$\theta$ [deg]")
     ax.set_ylabel(rf"$g_2$ on ${lob.r_in:g} \leq |\vec h| < {lob.r_out:g}$ $F_s$")

@@ -52,9 +52,11 @@ def plot_free_energy(curve: FreeEnergyCurve, ax: Any = None, **kw: Any) -> Any:
             label += " (flagged)"
         line = ax.plot(x, f, styles[name], label=label, **kw)
         if np.isfinite(mu_star) and np.isfinite(err):
-            ax.axvspan(mu_star - err, mu_star + err, color=line[0].get_color(), alpha=0.2)
+            ax.axvspan(mu_star - err, mu_star + err, color=line[0].get_color(), alpha=0.2,
+                       label=rf"{name}: $\mu^*$ $\pm$ 1 s.e.")  # fmt: skip
         elif np.isfinite(mu_star):  # no error worth drawing (e.g. the paper's at n_eff ~ 1)
-            ax.axvline(mu_star, color=line[0].get_color(), ls="--", lw=0.8)
+            ax.axvline(mu_star, color=line[0].get_color(), ls="--", lw=0.8,
+                       label=rf"{name}: $\mu^*$ (no error)")  # fmt: skip
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(r"$f(\mu) - f_{\min}$")
     ax.legend(fontsize="small")

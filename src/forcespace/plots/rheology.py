@@ -15,6 +15,15 @@ from forcespace.rheology.diagram import FlowDiagram
 
 _axes = axes_or_new
 
+WYART_CATES_LABELS: dict[str, str] = {
+    "phi_j0": r"$\phi_J^0$",
+    "phi_jmu": r"$\phi_J^\mu$",
+    "sigma_star": r"$\sigma^*/\sigma_0$",
+    "beta": r"$\beta$",
+    "alpha_s": r"$\alpha_s$",
+}
+"""The Wyart-Cates parameters' symbols (the legend's "at bound" note, the report's table)."""
+
 
 def _legend(ax: Any, extra: list[tuple[str, str, str]], **kw: Any) -> None:
     """The axes' legend plus black proxy entries ``(linestyle, marker, label)`` for what the
@@ -97,7 +106,9 @@ def plot_viscosity(fd: FlowDiagram, ax: Any = None, simulation: bool = True) -> 
         extra.append((":", "o", r"simulation $\pm$ 1 s.e."))
     wc = fd.eta_wc_fine if simulation else None
     if wc is not None:
-        extra.append(("--", "", "Wyart-Cates fit"))
+        at_bound = tuple(getattr(fd, "wyart_cates_at_bound", None) or ())
+        note = f" ({', '.join(WYART_CATES_LABELS.get(n, n) for n in at_bound)} at bound)"
+        extra.append(("--", "", "Wyart-Cates fit" + (note if at_bound else "")))
     for a, phi in enumerate(fd.phi):
         line = ax.plot(fd.sigma_fine, fd.eta_fine[a], "-", label=f"$\\phi$={phi:.3f}")
         if sim:
@@ -141,6 +152,9 @@ def plot_eta_vs_mu(fd: FlowDiagram, ax: Any = None) -> Any:
     ax.plot(mu, k * mu / (mu - mu_c) ** 2, "k-",
             label=rf"${k:.3g}\,\mu(\mu-\mu_c)^{{-2}}$, $\mu_c$={mu_c:.3f}")  # fmt: skip
     ax.set_yscale("log")
+    window = log_window(fd.eta_sim, fd.eta_sim, span=2.0)
+    if window is not None:  # the law diverges at mu_c: the axis spans the data, not it
+        ax.set_ylim(*window)
     ax.set_xlabel(r"$\mu = \sigma_{xy}/P$ (simulation)")
     ax.set_ylabel(r"$\eta_r = \eta/\eta_0$ (simulation)")
     ax.legend(

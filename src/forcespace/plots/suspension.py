@@ -36,7 +36,10 @@ def plot_snapshot(snapshot: Any, ax: Any = None, *, max_width: float = 3.0) -> A
 
     ax = _axes(ax)
     disks = [Circle(tuple(x), r) for x, r in zip(snapshot.positions, snapshot.radii)]
-    ax.add_collection(PatchCollection(disks, facecolor="0.9", edgecolor="0.5", lw=0.3))
+    shown = ax.add_collection(PatchCollection(disks, facecolor="0.9", edgecolor="0.5", lw=0.3))
+    # the box cuts disks and bonds at its edges: the cut-off parts must not take room
+    # from the labels and the legend in a constrained layout
+    shown.set_in_layout(False)
     start = snapshot.positions[snapshot.pair_i]
     end = start + snapshot.branch_vectors
     f = np.linalg.norm(snapshot.pair_force, axis=1)
@@ -46,13 +49,14 @@ def plot_snapshot(snapshot: Any, ax: Any = None, *, max_width: float = 3.0) -> A
     )
     ax.add_collection(
         LineCollection(np.stack((start, end), axis=1), linewidths=width, colors=colors)
-    )
+    ).set_in_layout(False)
     from matplotlib.lines import Line2D
 
     lx, ly = snapshot.box_size
     ax.set_xlim(-lx / 2, lx / 2)
     ax.set_ylim(-ly / 2, ly / 2)
     ax.set_aspect("equal")
+    ax.set_anchor("W")  # the square box at the left of its slot, the legend beside it
     ax.set_xlabel("$x/a$")
     ax.set_ylabel("$y/a$")
     ax.legend(
@@ -61,7 +65,8 @@ def plot_snapshot(snapshot: Any, ax: Any = None, *, max_width: float = 3.0) -> A
             Line2D([], [], color=(0.1, 0.3, 0.8), label="lubrication / repulsion"),
         ],
         title="width $\\propto |f|$",
-        loc="upper right",
+        loc="upper left",  # beside the axes: inside, it hides the grains of a corner
+        bbox_to_anchor=(1.02, 1.0),
         fontsize="x-small",
         title_fontsize="x-small",
     )

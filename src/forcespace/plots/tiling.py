@@ -51,18 +51,25 @@ def plot_force_network(snapshot: Any, ax: Axes | None = None, *, width: float = 
     contact = np.asarray(snapshot.contact_state) > 0
     lw = width * mag / max(float(mag.max()), 1e-300)
     for sel, colour, label in (
-        (~contact, "tab:blue", "lubrication"),
+        (~contact, "tab:blue", "lubrication / repulsion"),
         (contact, "tab:red", "contact"),
     ):
         ax.add_collection(LineCollection(seg[sel], linewidths=lw[sel], colors=colour, label=label))
     cell = snapshot.cell
     corners = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]]) - 0.5
-    ax.plot(*cell.cartesian(corners).T, color="k", lw=0.8)
+    ax.plot(*cell.cartesian(corners).T, color="k", lw=0.8, label="sheared periodic cell")
     ax.set_aspect("equal")
     ax.autoscale_view()
-    ax.set_xlabel("x / a")
-    ax.set_ylabel("y / a")
-    ax.legend(loc="upper right", fontsize="small")
+    ax.set_xlabel("$x/a$")
+    ax.set_ylabel("$y/a$")
+    # beside the axes: inside, it hides the grains of a corner
+    ax.legend(
+        title=r"width $\propto |f|$",
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        fontsize="x-small",
+        title_fontsize="x-small",
+    )
     return ax
 
 

@@ -40,6 +40,7 @@ import numpy as np
 
 from forcespace.errors import DataFormatError
 from forcespace.io.hdf5 import is_complete
+from forcespace.plots.rheology import WYART_CATES_LABELS
 from forcespace.progress import ProgressCallback, report
 from forcespace.report.figures import (
     FORCE_UNIT_NOTE,
@@ -67,6 +68,9 @@ __all__ = [
     "theory_table",
     "trend",
     "trend_table",
+    "wyart_cates_at_bound",
+    "wyart_cates_flags",
+    "wyart_cates_rows",
 ]
 
 SECTIONS: tuple[tuple[str, str, str], ...] = (
@@ -183,10 +187,13 @@ def _summary_figures(results: StudyResults, summary: StudySummary) -> list[Repor
                 ReportFigure(
                     id=f"summary_{column}_vs_{against}",
                     title=title,
-                    caption="Points with 1 standard error (over frames or blocks); a dashed "
-                    "line is the paper's value where it states one for every point."
-                    if ref is not None
-                    else "Points with 1 standard error (over frames or blocks).",
+                    caption=(
+                        "Points with 1 standard error (over frames or blocks); a dashed "
+                        "line is the paper's value where it states one for every point."
+                        if ref is not None
+                        else "Points with 1 standard error (over frames or blocks)."
+                    )
+                    + _no_value_note(summary, column),
                     section=section,
                     png=render_png(draw),
                     stage=stage,
@@ -199,6 +206,23 @@ def _summary_figures(results: StudyResults, summary: StudySummary) -> list[Repor
     figures.extend(_mc_traces(results))
     figures.extend(_theory_figure(results, summary))
     return figures
+
+
+def _no_value_note(summary: StudySummary, column: str) -> str:
+    """The caption's note on the state points a summary figure has no point for (a fit
+    that did not converge, a quantity not defined there), so that a gap is not misread."""
+    values = summary.column(column)[0]
+    gaps = [
+        f"({summary.phi[k]:g}, {summary.sigma[k]:g})"
+        for k in range(summary.n_points)
+        if not np.isfinite(values[k])
+    ]
+    if not gaps:
+        return ""
+    return (
+        f" No value at $(\\phi, \\sigma/\\sigma_0)$ = {', '.join(gaps)} (NaN in the "
+        "summary, e.g. a fit that did not converge)."
+    )
 
 
 def _theory_figure(results: StudyResults, summary: StudySummary) -> list[ReportFigure]:
@@ -320,30 +344,22 @@ def _rheology_tables(results: StudyResults, summary: StudySummary) -> dict[str, 
         ("phi", "max S", "theory root 1", "theory root 2", "sim root 1", "sim root 2"), dst_rows
     )
     slope_table = _simulated_slope_table(flow)
+    wc_rows, wc_flagged = wyart_cates_rows(flow)
+    head = (
+        ("mu_c", flow.mu_c, "mu*(0.80, 100); 0.285 = lowest simulated mu"),
+        ("phi_DST (theory)", phi_dst_text(flow.phi_dst, flow.phi, flow.phi_dst_err), "0.785"),
+        (
+            "phi_DST (simulation)",
+            "n/a" if flow.phi_dst_sim is None else phi_dst_text(flow.phi_dst_sim, flow.phi),
+            "",
+        ),
+        ("f_p*", summary.scalars.get("f_p_star", float("nan")), "6.5e-4"),
+        ("K (eta prefactor)", flow.eta_prefactor, ""),
+    )
     scalars = Table(
         ("quantity", "value", "paper"),
-        (
-            ("mu_c", flow.mu_c, "mu*(0.80, 100); 0.285 = lowest simulated mu"),
-            ("phi_DST (theory)", phi_dst_text(flow.phi_dst, flow.phi, flow.phi_dst_err), "0.785"),
-            (
-                "phi_DST (simulation)",
-                "n/a" if flow.phi_dst_sim is None else phi_dst_text(flow.phi_dst_sim, flow.phi),
-                "",
-            ),
-            ("f_p*", summary.scalars.get("f_p_star", float("nan")), "6.5e-4"),
-            ("K (eta prefactor)", flow.eta_prefactor, ""),
-            *(
-                (
-                    f"Wyart-Cates {label}",
-                    _pm(
-                        getattr(flow.wyart_cates, name),
-                        (flow.wyart_cates_errors or {}).get(name, math.nan),
-                    ),
-                    "",
-                )
-                for name, label in (_WC_NAMES if flow.wyart_cates is not None else ())
-            ),
-        ),
+        head + wc_rows,
+        frozenset((len(head) + k, 1) for k in wc_flagged),  # red: see wyart_cates_flags
     )
     return {
         "viscosity": grid_table,
@@ -356,17 +372,92 @@ def _rheology_tables(results: StudyResults, summary: StudySummary) -> dict[str, 
     }
 
 
-_WC_NAMES: tuple[tuple[str, str], ...] = (
-    ("phi_j0", r"$\phi_J^0$"),
-    ("phi_jmu", r"$\phi_J^\mu$"),
-    ("sigma_star", r"$\sigma^*/\sigma_0$"),
-    ("beta", r"$\beta$"),
-    ("alpha_s", r"$\alpha_s$"),
-)
+_WC_NAMES: tuple[tuple[str, str], ...] = tuple(WYART_CATES_LABELS.items())
+
+
+def wyart_cates_at_bound(flow: Any) -> tuple[str, ...]:
+    """Names of the Wyart-Cates parameters that sit at a bound of their fit range.
+
+    Read from the flow diagram's ``wyart_cates_at_bound`` (parameter names); the stage-7
+    result does not record it yet (:func:`forcespace.rheology.wyart_cates.fit_wyart_cates`
+    keeps its bounds to itself), so today this is empty and nothing is flagged.
+
+    >>> from types import SimpleNamespace
+    >>> wyart_cates_at_bound(SimpleNamespace(wyart_cates_at_bound=["beta"]))
+    ('beta',)
+    >>> wyart_cates_at_bound(SimpleNamespace())
+    ()
+    """
+    return tuple(getattr(flow, "wyart_cates_at_bound", None) or ())
+
+
+WC_AT_BOUND = "at a bound of its fit range"
+WC_UNDETERMINED = "error larger than the value: not determined by the data"
+
+
+def wyart_cates_flags(flow: Any) -> dict[str, str]:
+    """Why each Wyart-Cates parameter is not to be trusted, by name (absent: fine).
+
+    :data:`WC_AT_BOUND` where the fit says so (:func:`wyart_cates_at_bound`), else
+    :data:`WC_UNDETERMINED` where its standard error is at least its magnitude (a
+    parameter pinned at a bound usually shows this too: beta = 5.8 +- 449 on the demo).
+
+    >>> from forcespace.rheology.wyart_cates import WyartCates
+    >>> from types import SimpleNamespace
+    >>> flow = SimpleNamespace(wyart_cates=WyartCates(0.99, 0.78, 0.8, 5.8, 0.44),
+    ...     wyart_cates_errors={"phi_j0": 0.07, "beta": 449.0, "alpha_s": 0.17},
+    ...     wyart_cates_at_bound=("phi_j0",))
+    >>> wyart_cates_flags(flow) == {"phi_j0": WC_AT_BOUND, "beta": WC_UNDETERMINED}
+    True
+    """
+    wc = getattr(flow, "wyart_cates", None)
+    if wc is None:
+        return {}
+    errors = getattr(flow, "wyart_cates_errors", None) or {}
+    at_bound = wyart_cates_at_bound(flow)
+    out: dict[str, str] = {}
+    for name, _ in _WC_NAMES:
+        value, error = float(getattr(wc, name)), float(errors.get(name, math.nan))
+        if name in at_bound:
+            out[name] = WC_AT_BOUND
+        elif np.isfinite(error) and error >= abs(value):
+            out[name] = WC_UNDETERMINED
+    return out
+
+
+def wyart_cates_rows(flow: Any) -> tuple[tuple[tuple[str, str, str], ...], tuple[int, ...]]:
+    """The table rows ``(quantity, value +- error, paper)`` of the Wyart-Cates parameters
+    (none without a fit), and the indices of those :func:`wyart_cates_flags` flags (the
+    report shows their values in red, the reason beside the value).
+
+    >>> from forcespace.rheology.wyart_cates import WyartCates
+    >>> from types import SimpleNamespace
+    >>> flow = SimpleNamespace(wyart_cates=WyartCates(0.99, 0.78, 0.8, 5.8, 0.44),
+    ...     wyart_cates_errors={"phi_j0": 0.07, "beta": 449.0})
+    >>> rows, flagged = wyart_cates_rows(flow)
+    >>> flagged, rows[3][1]
+    ((3,), '5.8 +- 4.5e+02 (error larger than the value: not determined by the data)')
+    """
+    if getattr(flow, "wyart_cates", None) is None:
+        return (), ()
+    flags = wyart_cates_flags(flow)
+    errors = getattr(flow, "wyart_cates_errors", None) or {}
+    rows = tuple(
+        (
+            f"Wyart-Cates {label}",
+            _pm(getattr(flow.wyart_cates, name), errors.get(name, math.nan))
+            + (f" ({flags[name]})" if name in flags else ""),
+            "",
+        )
+        for name, label in _WC_NAMES
+    )
+    return rows, tuple(k for k, (name, _) in enumerate(_WC_NAMES) if name in flags)
 
 
 def wyart_cates_text(flow: Any) -> str:
-    r"""The Wyart-Cates fit's parameters with their standard errors, or why there is none.
+    r"""The Wyart-Cates fit's parameters with their standard errors, or why there is none;
+    a parameter at a bound of its fit range or not determined by the data says so
+    (:func:`wyart_cates_flags`).
 
     >>> from forcespace.rheology.wyart_cates import WyartCates
     >>> from types import SimpleNamespace
@@ -383,7 +474,9 @@ def wyart_cates_text(flow: Any) -> str:
             "viscosities)."
         )
     errors = getattr(flow, "wyart_cates_errors", None) or {}
+    flags = wyart_cates_flags(flow)
     parts = [f"{label} = {_pm(getattr(wc, name), errors.get(name, math.nan))}"
+             + (f" ({flags[name]})" if name in flags else "")
              for name, label in _WC_NAMES]  # fmt: skip
     chi2 = getattr(flow, "wyart_cates_chi2", None)
     tail = "" if chi2 is None or not np.isfinite(chi2) else f"; $\\chi^2$/dof = {chi2:.3g}"

@@ -307,7 +307,8 @@ FIGURES: Mapping[str, tuple[Figure, ...]] = MappingProxyType(
     {
         "simulate": (
             Figure(_suspension.plot_rheology),
-            Figure(_suspension.plot_snapshot, select=_last_snapshot),
+            # wider: the square box and its legend beside it
+            Figure(_suspension.plot_snapshot, select=_last_snapshot, size=(6.4, 3.9)),
         ),
         "tile": (
             Figure(_tiling.plot_force_network, sources=("simulate",), select=_last_snapshot),
@@ -333,7 +334,8 @@ FIGURES: Mapping[str, tuple[Figure, ...]] = MappingProxyType(
                 every_point=True,
                 caption="Points: the radial $g_2(h)$ with 1 standard error; line: the SI's fit "
                 "form $1 + C(e^{1/(a + b h^2)} - 1)$ where the fit converged (its parameters in "
-                "the summary tables); dotted: $\\xi$ (HWHM). One y range for all panels.",
+                "the summary tables); dotted: $\\xi$ (HWHM). One logarithmic y range for all "
+                "panels.",
             ),
             Figure(_correlation.plot_lobe_profile),
             Figure(_correlation.plot_radial_fit),

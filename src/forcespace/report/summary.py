@@ -69,7 +69,7 @@ COLUMNS: tuple[Column, ...] = (
     Column("n_v", "tile", r"$N_v$"),
     Column("n_v_per_particle", "tile", r"$N_v/N$"),
     Column("stress_ratio", "tile", r"$\Gamma_{yy}/(L\,\sigma_{xy})$ (raw scale ratio)"),
-    Column("peak_height", "correlate", r"clustering peak $H$"),
+    Column("peak_height", "correlate", r"clustering peak $H = g_2(0) - 1$"),
     Column("xi_hwhm", "correlate", r"clustering width $\xi$ (HWHM) [$F_s$]", "F_s"),
     Column("intensity", "correlate", r"clustering intensity $\mathcal{I}$ [$F_s$]", "F_s"),
     Column("fit_c", "correlate", "radial fit C"),
