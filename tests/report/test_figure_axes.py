@@ -106,3 +106,17 @@ def test_a_summary_figure_names_the_points_it_has_no_value_for() -> None:
         np.array([0.72, 0.76, 0.76]), np.array([10.0, 1.0, 10.0]), rows, {}
     )
     assert _no_value_note(full, "peak_height") == ""
+
+
+def test_summary_values_spanning_decades_get_a_log_axis() -> None:
+    from forcespace.plots.report import plot_state
+    from forcespace.report.summary import StudySummary
+
+    phi, sigma = np.array([0.72, 0.72, 0.76, 0.76]), np.array([1.0, 10.0, 1.0, 10.0])
+    rows = [{"eta_r": (v, 0.1 * v), "sigma_box": (15.0 + k, 0.1)}
+            for k, v in enumerate((28.0, 90.0, 42.0, 530.0))]  # fmt: skip
+    summary = StudySummary.from_rows(phi, sigma, rows, {})
+    assert plot_state(summary, "eta_r", Figure().add_subplot()).get_yscale() == "log"
+    assert plot_state(summary, "sigma_box", Figure().add_subplot()).get_yscale() == "linear"
+    ax = plot_state(summary, "eta_r", Figure().add_subplot(), log_y=False)
+    assert ax.get_yscale() == "linear"

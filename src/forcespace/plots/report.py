@@ -44,11 +44,15 @@ def plot_state(
     against: str = "sigma",
     reference: float | None = None,
     reference_label: str = "paper",
+    log_y: bool | None = None,
 ) -> Axes:
     """Column ``column`` of ``summary`` against ``"sigma"`` (log axis) or ``"phi"``.
 
     One line per value of the other variable, error bars = the column's errors;
     ``reference`` draws a dashed horizontal line (e.g. the paper's sigma_box = 15).
+    ``log_y``: a logarithmic y axis; by default (None) where the values are all positive
+    and span more than a decade (a viscosity, a clustering peak), so that the lowest row
+    is not a flat line at the bottom.
     """
     ax = _axes(ax)
     values, errors = summary.column(column)
@@ -71,6 +75,11 @@ def plot_state(
             color=colour,
             label=f"${name} = {group:g}$",
         )
+    finite = values[np.isfinite(values)]
+    if log_y is None:
+        log_y = bool(finite.size and finite.min() > 0 and finite.max() > 10.0 * finite.min())
+    if log_y:
+        ax.set_yscale("log")
     if reference is not None and np.isfinite(reference):
         ax.axhline(reference, ls="--", color="k", lw=0.9, label=f"{reference_label}: {reference:g}")
     if against == "sigma":

@@ -50,7 +50,7 @@ class Column:
 
 
 COLUMNS: tuple[Column, ...] = (
-    Column("eta_r", "summarize", r"$\eta_r$", "eta0"),
+    Column("eta_r", "summarize", r"$\eta_r = \eta/\eta_0$ (simulation)", "eta0"),
     Column("shear_rate", "summarize", r"$\dot\gamma/\dot\gamma_0$", "gamma_dot0"),
     Column("mu_sim", "summarize", r"$\mu = \sigma_{xy}/P$ (simulation)"),
     Column(
