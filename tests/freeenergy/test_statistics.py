@@ -13,13 +13,8 @@ from forcespace.freeenergy.ideal import (
     ideal_mu_star,
     stationarity_rhs,
 )
-from forcespace.freeenergy.statistics import (
-    block_average,
-    cumulant_mode,
-    effective_sample_size,
-    zwanzig,
-    zwanzig_error,
-)
+from forcespace.freeenergy.statistics import cumulant_mode, energy_ess, zwanzig, zwanzig_error
+from forcespace.stats import block_average
 
 
 def test_ideal_gas_oracle() -> None:
@@ -41,7 +36,7 @@ def test_zwanzig_gaussian_energies_reliable_regime() -> None:
     u = rng.normal(m, s, n)
     assert abs(zwanzig(u) - (m - s**2 / 2)) < 4 * zwanzig_error(u)
     # Kish n_eff for lognormal weights: N exp(-s^2)
-    assert effective_sample_size(u) == pytest.approx(n * np.exp(-(s**2)), rel=0.05)
+    assert energy_ess(u) == pytest.approx(n * np.exp(-(s**2)), rel=0.05)
 
 
 def test_zwanzig_fails_for_wide_energies() -> None:
@@ -50,7 +45,7 @@ def test_zwanzig_fails_for_wide_energies() -> None:
     m, s, n = 200.0, 10.0, 2000
     u = rng.normal(m, s, n)
     truth = m - s**2 / 2
-    assert effective_sample_size(u) < 10
+    assert energy_ess(u) < 10
     assert zwanzig(u) - truth > 5.0
     assert zwanzig(u) - truth > 10 * zwanzig_error(u)  # the delta-method error is meaningless
 

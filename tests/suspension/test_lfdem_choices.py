@@ -15,20 +15,20 @@ from __future__ import annotations
 
 import hashlib
 import math
-import types
 
 import numpy as np
 import pytest
 
 from forcespace.suspension import kernels, laws
 from forcespace.suspension.params import SuspensionParams
-from forcespace.suspension.rheology import Rheology
 from forcespace.suspension.step import Engine, Model, initial_state
 from forcespace.suspension.summary import SummaryParams, mean_of_ratios, summarize
 from forcespace.units import SIGMA0
 from sample_paths import LFDEM_INT as INT
 from sample_paths import LFDEM_PAR as PAR
 from sample_paths import requires_lfdem_sample
+
+from .conftest import fake_trajectory
 
 
 @pytest.mark.parametrize("a1, a2", [(1.0, 1.0), (1.0, 1.4), (1.4, 1.0), (1.0, 3.0)])
@@ -222,21 +222,6 @@ def test_mean_of_ratios_is_not_the_ratio_of_means() -> None:
     assert weighted == pytest.approx((3 + 1 / 3) / 4)
 
 
-def _fake_trajectory(rate: np.ndarray, dt: np.ndarray, sxy: np.ndarray, press: np.ndarray):
-    t = rate.size
-    parts = np.zeros((t, 4, 3))
-    parts[:, 0, 0] = parts[:, 0, 2] = -press  # P = -(sxx + syy)/2
-    parts[:, 0, 1] = sxy
-    rh = Rheology(
-        strain=np.cumsum(rate * dt), time=np.cumsum(dt), shear_rate=rate, dt=dt,
-        sigma_parts=parts, n_contacts=np.full(t, 10), n_frictional=np.full(t, 5),
-        n_sliding=np.zeros(t, int), max_overlap=np.zeros(t), stress_error=np.zeros(t),
-        residual=np.zeros(t),
-    )  # fmt: skip
-    params = SuspensionParams(n_particles=50, equilibration_strain=0.0)
-    return types.SimpleNamespace(rheology=rh, params=params, max_overlap=0.0)
-
-
 def test_summary_offers_both_mu_estimators() -> None:
     rng = np.random.default_rng(3)
     t = 40
@@ -244,7 +229,8 @@ def test_summary_offers_both_mu_estimators() -> None:
     dt = rng.uniform(0.5, 1.5, t)
     sxy = np.full(t, 10.0)  # stress control
     press = rng.uniform(15.0, 30.0, t)
-    out = summarize([_fake_trajectory(rate, dt, sxy, press)], SummaryParams(n_blocks=4))
+    params = SummaryParams(n_blocks=4, window="fixed")  # every row: equilibration strain 0
+    out = summarize([fake_trajectory(rate, dt, sxy, press)], params)
     assert out.mu == pytest.approx(np.sum(sxy * dt) / np.sum(press * dt), rel=1e-12)
     strain = rate * dt
     assert out.mu_strain == pytest.approx(np.sum(sxy / press * strain) / np.sum(strain), rel=1e-12)

@@ -39,12 +39,12 @@ from scipy.optimize import brentq
 from forcespace.errors import ParameterError
 from forcespace.freeenergy.ideal import box_area_array, box_area_derivative_array
 from forcespace.freeenergy.parallel import map_tasks
-from forcespace.freeenergy.statistics import block_average
 from forcespace.montecarlo.box import box_area
 from forcespace.montecarlo.sample import MonteCarloParams, MonteCarloRun, monte_carlo
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback
 from forcespace.results import Provenance, Result
+from forcespace.stats import block_average
 
 FloatArray = NDArray[np.float64]
 
@@ -290,11 +290,10 @@ def implied_f_p_star(run: MonteCarloRun) -> tuple[float, float]:
     f = 1/A - <dU/dmu>/(N A'(mu)): the vertex gas's pressure per vertex, beta P/N_v
     (:func:`box_f_p_star` at the run's box, <dU/dmu> by block averages over 10 blocks).
     """
-    from forcespace.stats import block_average as stats_block_average
 
     p = run.params
     d = np.asarray(run.du_dmu, dtype=float)
-    mean, err = stats_block_average(d, 10) if d.size >= 20 else (float(d.mean()), math.nan)
+    mean, err = block_average(d, 10) if d.size >= 20 else (float(d.mean()), math.nan)
     return box_f_p_star(mean, err, p.n_vertices, p.mu_init, p.sigma)
 
 

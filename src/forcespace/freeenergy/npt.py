@@ -41,12 +41,13 @@ from scipy.optimize import brentq
 
 from forcespace.errors import ConvergenceError, ParameterError
 from forcespace.freeenergy.ideal import box_area_array
-from forcespace.freeenergy.statistics import cumulant_mode, kish_weights_ess
+from forcespace.freeenergy.statistics import cumulant_mode
 from forcespace.montecarlo.box import mu_of_area
 from forcespace.montecarlo.sample import MonteCarloParams, inefficiency, monte_carlo
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback
 from forcespace.results import Provenance, Result
+from forcespace.stats import effective_sample_size
 
 MIN_N_EFF = 50.0  # default overlap threshold of the reweighting
 
@@ -116,7 +117,7 @@ def npt_n_eff(samples: NptSamples, f_p_star: float | None = None) -> float:
     """
     f = samples.f_p_star if f_p_star is None else f_p_star
     tau = samples.tau if math.isfinite(samples.tau) else 1.0
-    return kish_weights_ess(_log_weights(samples, f)) / max(tau, 1.0)
+    return effective_sample_size(_log_weights(samples, f)) / max(tau, 1.0)
 
 
 def npt_mu_star(

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from forcespace.errors import ParameterError
 from forcespace.freeenergy.parallel import map_tasks
-from forcespace.freeenergy.statistics import effective_sample_size, zwanzig, zwanzig_error
+from forcespace.freeenergy.statistics import energy_ess, zwanzig, zwanzig_error
 from forcespace.montecarlo.energy import total_energies
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback
@@ -117,7 +117,7 @@ def _uniform_point(
         mean = float(finite.mean()) if finite.size else math.inf
         sd = float(finite.std(ddof=1)) if finite.size > 1 else math.nan
     running = [zwanzig(u[:c]) for c in checkpoints]
-    return (zwanzig(u), zwanzig_error(u), effective_sample_size(u), mean, sd, *running)
+    return (zwanzig(u), zwanzig_error(u), energy_ess(u), mean, sd, *running)
 
 
 def sample_uniform(

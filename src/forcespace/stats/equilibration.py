@@ -2,7 +2,7 @@
 
 Definitions (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989); Chodera et al.,
 J. Chem. Theory Comput. 3, 26 (2007); Chodera, J. Chem. Theory Comput. 12, 1799
-(2016); the estimators of pymbar's ``timeseries`` module, re-implemented here):
+(2016)), computed by pymbar 4's ``timeseries`` module where it fits:
 
 * normalized fluctuation autocorrelation
   C(t) = <dx_k dx_{k+t}>_k / <dx^2>, dx = x - mean(x), averaged over the N - t pairs;
@@ -12,6 +12,13 @@ J. Chem. Theory Comput. 3, 26 (2007); Chodera, J. Chem. Theory Comput. 12, 1799
   For AR(1), x_t = rho x_{t-1} + noise: g = (1 + rho)/(1 - rho);
 * equilibration: the start t0 that maximizes N_eff(t0) = (N - t0)/g(x[t0:]).
 
+:func:`statistical_inefficiency` and :func:`subsample_indices` call pymbar
+(``timeseries.statistical_inefficiency``, ``subsample_correlated_data``).
+:func:`detect_equilibration` evaluates the same g with one FFT per candidate start
+instead of pymbar's lag-by-lag loop: pymbar's ``detect_equilibration`` was measured 3x
+(N = 1000) to 17x (N = 5000, g ~ 100) slower on AR(1) series, returns float32, and counts
+N - t0 + 1 samples; the tests check that both find the same t0 and g.
+
 >>> import numpy as np
 >>> statistical_inefficiency(np.random.default_rng(0).normal(size=5000)) < 1.2
 True
@@ -19,12 +26,19 @@ True
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from forcespace.errors import ParameterError
+
+# pymbar logs a caution about correlation times and a JAX banner at import (to stderr
+# through logging's last-resort handler); a library must not print, so keep its
+# warnings below ERROR quiet. A user who configures logging still sees them at INFO.
+logging.getLogger("pymbar").setLevel(logging.ERROR)
+from pymbar import timeseries as _pymbar_timeseries  # noqa: E402
 
 __all__ = [
     "autocorrelation",
@@ -69,7 +83,7 @@ def statistical_inefficiency(x: ArrayLike, *, mintime: int = 3) -> float:
     """Statistical inefficiency g >= 1 of a time series (1 for a constant series).
 
     g = 1 + 2 sum_{t=1}^{T} (1 - t/N) C(t), where T + 1 is the first lag > ``mintime``
-    with C(t) <= 0 (pymbar's truncation rule).
+    with C(t) <= 0 (pymbar's ``timeseries.statistical_inefficiency``, which this calls).
 
     Each of n iid values repeated k times gives C(t) = 1 - t/k (t < k), so g = k:
 
@@ -79,6 +93,13 @@ def statistical_inefficiency(x: ArrayLike, *, mintime: int = 3) -> float:
     4
     """
     a = _series(x)
+    if float(np.mean((a - a.mean()) ** 2)) == 0.0:  # pymbar refuses a constant series
+        return 1.0
+    return float(_pymbar_timeseries.statistical_inefficiency(a, mintime=mintime))
+
+
+def _inefficiency_fft(a: np.ndarray, mintime: int) -> float:
+    """:func:`statistical_inefficiency` of a checked series from one FFT (same g)."""
     n = a.size
     c = autocorrelation(a)[1:]
     t = np.arange(1, n)
@@ -109,7 +130,7 @@ def detect_equilibration(
         raise ParameterError(f"nskip={nskip} must be >= 1")
     best = (0, 1.0, -math.inf)
     for t0 in range(0, n - 1, step):
-        g = statistical_inefficiency(a[t0:], mintime=mintime)
+        g = _inefficiency_fft(a[t0:], mintime)
         n_eff = (n - t0) / g
         if n_eff > best[2]:
             best = (t0, g, n_eff)
@@ -119,6 +140,8 @@ def detect_equilibration(
 def subsample_indices(n: int, g: float) -> np.ndarray:
     """Indices 0, g, 2g, ... (rounded, unique) of effectively independent samples.
 
+    pymbar's ``timeseries.subsample_correlated_data`` for a series of length ``n``.
+
     >>> subsample_indices(10, 2.5).tolist()
     [0, 2, 5, 8]
     """
@@ -126,5 +149,7 @@ def subsample_indices(n: int, g: float) -> np.ndarray:
         raise ParameterError(f"n={n} must be >= 0")
     if not (math.isfinite(g) and g >= 1.0):
         raise ParameterError(f"g={g} must be a statistical inefficiency >= 1")
-    idx = np.unique(np.rint(np.arange(0.0, n, g)).astype(np.int64))
-    return idx[idx < n]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    idx = _pymbar_timeseries.subsample_correlated_data(np.zeros(n), g=g)
+    return np.asarray(idx, dtype=np.int64)

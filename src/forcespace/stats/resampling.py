@@ -1,15 +1,22 @@
-"""Error bars from resampling: block averages, the bootstrap, importance-weight ESS.
+"""Error bars from resampling: block averages, the block jackknife, the bootstrap, ESS.
 
 * Block average (Flyvbjerg & Petersen 1989): split the series into B equal
   consecutive blocks with means m_b; estimate = mean(m_b), stderr =
   std(m_b, ddof=1)/sqrt(B). Unbiased for correlated data once blocks are longer
   than the correlation time.
+* Block jackknife of a ratio of weighted sums (Quenouille 1956; Efron & Stein 1981;
+  for correlated series Kunsch 1989): R = sum w a / sum w b over consecutive rows split
+  into B blocks; R_(b) is R without block b, and
+  stderr^2 = (B - 1)/B sum_b (R_(b) - mean_b R_(b))^2. It carries the correlation of
+  numerator and denominator that adding their relative errors in quadrature ignores
+  (eta_r = <sigma_xy>/<gamma_dot>, mu = <sigma_xy>/<P>); with b = 1 it is the error of
+  a weighted mean (a time average with w = dt).
 * Bootstrap (Efron 1979) over independent frames: resample the frames with
   replacement R times; stderr = the standard deviation (ddof=1) of the R
   statistics; the estimate is the statistic of the original sample.
 * Effective sample size of importance weights (Kish): n_eff = (sum w)^2 / sum w^2,
-  computed from log-weights as exp(2 logsumexp(l) - logsumexp(2 l)), which never
-  overflows (METHODS.md 6.2: report it with every reweighted estimate).
+  computed from log-weights l as w = exp(l - max l), which never overflows
+  (METHODS.md 6.2: report it with every reweighted estimate).
 
 >>> import numpy as np
 >>> round(effective_sample_size(np.zeros(10)), 12)
@@ -20,16 +27,21 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.special import logsumexp
 
 from forcespace.errors import ParameterError
 
-__all__ = ["block_average", "bootstrap", "effective_sample_size"]
+__all__ = [
+    "block_average",
+    "block_jackknife_ratio",
+    "bootstrap",
+    "effective_sample_size",
+]
 
 
 def block_average(x: ArrayLike, n_blocks: int) -> tuple[float, float]:
@@ -53,6 +65,45 @@ def block_average(x: ArrayLike, n_blocks: int) -> tuple[float, float]:
         raise ParameterError("x contains non-finite values")
     means = a[a.size - size * n_blocks :].reshape(n_blocks, size).mean(axis=1)
     return float(means.mean()), float(means.std(ddof=1) / np.sqrt(n_blocks))
+
+
+def block_jackknife_ratio(
+    numerator: ArrayLike,
+    denominator: ArrayLike,
+    weights: ArrayLike,
+    n_blocks: int,
+) -> tuple[float, float]:
+    """R = sum w a / sum w b and its block-jackknife standard error over ``n_blocks``.
+
+    numerator a, denominator b, weights w: (N,) rows in time order (e.g. each row's
+    time step, or its strain step gamma_dot dt, negative where the flow ran back). The rows are split into ``n_blocks`` consecutive blocks
+    (``numpy.array_split``: the first N mod B blocks hold one row more); leaving out
+    block b gives R_(b). Returns ``(R, stderr)``.
+
+    For a weighted mean (b = 1) of two equal blocks the error is half their difference:
+
+    >>> block_jackknife_ratio([1.0, 1.0, 3.0, 3.0], [1.0] * 4, [1.0] * 4, 2)
+    (2.0, 1.0)
+    """
+    a, b, w = (np.asarray(x, dtype=np.float64) for x in (numerator, denominator, weights))
+    if not (a.ndim == 1 and a.shape == b.shape == w.shape):
+        raise ParameterError(
+            f"numerator, denominator and weights must be 1D of one length, got "
+            f"{a.shape}, {b.shape}, {w.shape}"
+        )
+    if not (isinstance(n_blocks, int | np.integer) and n_blocks >= 2):
+        raise ParameterError(f"n_blocks={n_blocks} must be an integer >= 2")
+    if n_blocks > a.size:
+        raise ParameterError(f"n_blocks={n_blocks} exceeds the number of rows {a.size}")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and np.all(np.isfinite(w))):
+        raise ParameterError("numerator, denominator and weights must be finite")
+    splits = np.array_split(np.arange(a.size), n_blocks)
+    top = np.array([np.sum(w[i] * a[i]) for i in splits])
+    bottom = np.array([np.sum(w[i] * b[i]) for i in splits])
+    ratio = float(top.sum() / bottom.sum())
+    left_out = (top.sum() - top) / (bottom.sum() - bottom)
+    var = (n_blocks - 1) / n_blocks * float(np.sum((left_out - left_out.mean()) ** 2))
+    return ratio, math.sqrt(var)
 
 
 def bootstrap(
@@ -102,4 +153,5 @@ def effective_sample_size(log_weights: ArrayLike) -> float:
         raise ParameterError("log_weights contains nan or +inf")
     if np.all(lw == -np.inf):
         raise ParameterError("log_weights are all -inf (every weight is zero)")
-    return float(np.exp(2.0 * logsumexp(lw) - logsumexp(2.0 * lw)))
+    w = np.exp(lw - np.max(lw))
+    return float(w.sum() ** 2 / np.sum(w * w))
