@@ -120,3 +120,14 @@ def test_summary_values_spanning_decades_get_a_log_axis() -> None:
     assert plot_state(summary, "sigma_box", Figure().add_subplot()).get_yscale() == "linear"
     ax = plot_state(summary, "eta_r", Figure().add_subplot(), log_y=False)
     assert ax.get_yscale() == "linear"
+
+
+def test_a_monte_carlo_run_whose_box_never_moved_shows_where_it_sat() -> None:
+    from forcespace.plots.montecarlo import plot_mu_histogram
+
+    ax = plot_mu_histogram(SimpleNamespace(mu=[0.41] * 4), ax=Figure().add_subplot())
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels[0] == r"sampled: all 4 records at $\mu$ = 0.41"
+    assert not ax.patches  # no zero-width histogram
+    ax = plot_mu_histogram(SimpleNamespace(mu=[0.40, 0.41, 0.43]), ax=Figure().add_subplot())
+    assert ax.patches and ax.get_legend().get_texts()[0].get_text() == "sampled (3 records)"

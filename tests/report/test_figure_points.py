@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -13,6 +14,7 @@ from forcespace.report.build import build_report
 from forcespace.report.figures import (
     FIGURES,
     POINT_CHOICES,
+    Figure,
     ReportFigure,
     Table,
     figure_points,
@@ -151,3 +153,40 @@ def test_representative_points_draw_the_per_point_figures_at_those_only(tiny_roo
     assert skipped == [] and len(reps) == 3 < len(results.grid)
     assert [f.point for f in figures] == [p for _ in FIGURES["potential"] for p in reps]
     assert all(f.id.endswith(f.point.label) for f in figures if f.point is not None)
+
+
+def test_seven_stresses_across_sigma_wrap_onto_two_rows_at_most_2000_px_wide(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import struct
+    from types import SimpleNamespace
+
+    import matplotlib
+
+    from forcespace.report import figures
+
+    matplotlib.use("Agg")
+    grid = [StatePoint(0.78, s) for s in (1, 2, 5, 10, 20, 50, 100)]
+    params = SimpleNamespace(canonical_json=lambda: "{}")
+    results = SimpleNamespace(
+        grid=grid,
+        task=lambda stage, p: SimpleNamespace(path=None, label=p.label, key=p.label, params=params),
+        load=lambda stage, p: p.sigma,
+    )
+    monkeypatch.setattr(figures, "is_complete", lambda path: True)
+    drawn: list[list[Any]] = []
+
+    def plot_lines(values: list[float], axes: list[Any]) -> None:
+        for value, ax in zip(values, axes):
+            ax.plot([0, 1], [value, value])
+            ax.set_xlabel("x")
+            ax.set_ylabel("y")
+        drawn.append(list(axes))
+
+    fig = figures._sequence_figure(results, "correlate", Figure(plot_lines, across_sigma=True))
+    assert figures.sequence_layout(7) == (2, 4)
+    (axes,) = drawn
+    assert len(axes) == 7 and len({ax.get_position().y0 for ax in axes}) == 2
+    width, height = struct.unpack(">II", fig.png[16:24])
+    assert 1900 <= width <= 2000 and height > 800  # two rows of 3.4 in at 133 dpi
+    assert fig.title.endswith(r"$\sigma/\sigma_0$ = 1, 2, 5, 10, 20, 50, 100")

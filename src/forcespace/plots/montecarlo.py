@@ -35,8 +35,14 @@ def plot_mu_trajectory(run: Any, ax: Axes | None = None, **kw: Any) -> Axes:
 def plot_mu_histogram(run: Any, ax: Axes | None = None, bins: int = 40, **kw: Any) -> Axes:
     """Normalized histogram of the sampled mu (ideal-gas optimum 0.3572 marked)."""
     ax = _axes(ax)
-    kw.setdefault("label", f"sampled ({len(run.mu)} records)")
-    ax.hist(run.mu, bins=bins, density=True, **kw)
+    mu = np.asarray(run.mu, dtype=float)
+    if mu.size and np.ptp(mu) == 0.0:  # the box never moved: a histogram has no width
+        ax.axvline(mu[0], color="C0", lw=2.0,
+                   label=rf"sampled: all {mu.size} records at $\mu$ = {mu[0]:.4g}")  # fmt: skip
+        ax.set_yticks([])
+    else:
+        kw.setdefault("label", f"sampled ({len(run.mu)} records)")
+        ax.hist(run.mu, bins=bins, density=True, **kw)
     ax.axvline(0.3572, color="k", ls="--", lw=0.8, label=r"ideal gas $\mu^*$ = 0.3572")
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(r"$P(\mu)$")

@@ -571,6 +571,25 @@ def sequence_points(grid: Sequence[StatePoint], along: str) -> tuple[list[StateP
     return points, fixed
 
 
+SEQUENCE_PANEL = (3.6, 3.4)
+"""Size of one panel of an across-sigma or across-phi figure [in]."""
+
+SEQUENCE_COLUMNS = 4
+"""Most panels in a row of an across-sigma or across-phi figure: a workstation study's
+seven stresses wrap onto two rows (one row of seven was 5160 px wide)."""
+
+
+def sequence_layout(n_panels: int) -> tuple[int, int]:
+    """(rows, columns) of an across-sigma or across-phi figure of ``n_panels`` panels:
+    one row up to :data:`SEQUENCE_COLUMNS`, else the fewest rows of at most that many.
+
+    >>> [sequence_layout(n) for n in (2, 4, 5, 7, 9)]
+    [(1, 2), (1, 4), (2, 3), (2, 4), (3, 3)]
+    """
+    rows = math.ceil(n_panels / SEQUENCE_COLUMNS)
+    return rows, math.ceil(n_panels / rows)
+
+
 def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> ReportFigure | str:
     """A multi-panel plot across sigma at the largest phi, or across phi at one sigma."""
     along = "sigma" if figure.across_sigma else "phi"
@@ -580,12 +599,17 @@ def _sequence_figure(results: StudyResults, stage: str, figure: Figure) -> Repor
     if absent:
         return f"{stage}.plot_{figure.name}_across_{along}: result missing ({', '.join(absent)})"
     loaded = [results.load(stage, p) for p in points]
-    png = _render(
-        dataclasses.replace(figure, size=(3.6 * len(loaded) + 0.6, 3.4)),
-        (loaded,),
-        len(loaded),
-        [point_title(p) for p in points],
-    )
+    rows, cols = sequence_layout(len(loaded))
+    width, height = SEQUENCE_PANEL[0] * cols + 0.6, SEQUENCE_PANEL[1] * rows
+
+    def draw(fig: Any) -> None:
+        grid = fig.subplots(rows, cols, squeeze=False).ravel()
+        for ax in grid[len(loaded) :]:
+            ax.set_visible(False)
+        figure.plot(loaded, axes=list(grid[: len(loaded)]))
+        _label_panels(fig, [point_title(p) for p in points])
+
+    png = render_png(draw, (width, height), dpi=min(DPI, GRID_MAX_PX / width))
     keys = tuple(t.key for t in tasks)
     table = Table(
         ("panel", "phi", "sigma", "result key"),
