@@ -32,8 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--points",
         choices=("all", "representative"),
         default="all",
-        help="where the per-point figures are drawn: at every grid point (default), or only "
-        "at the points nearest the paper's examples (a large study's report stays a few MB)",
+        help="where the per-point figures are drawn: 'all', at every grid point (default all), "
+        "or 'representative', only at the points nearest the paper's examples (a large "
+        "study's report stays a few MB)",
     )
 
 
