@@ -110,13 +110,17 @@ def _inefficiency_fft(a: np.ndarray, mintime: int) -> float:
 
 
 def detect_equilibration(
-    x: ArrayLike, *, nskip: int | None = None, mintime: int = 3
+    x: ArrayLike, *, nskip: int | None = None, mintime: int = 3, max_start: int | None = None
 ) -> tuple[int, float, float]:
     """The start of the equilibrated region: ``(t0, g, n_eff)`` (Chodera 2016).
 
     t0 maximizes N_eff(t0) = (N - t0) / g(x[t0:]) over t0 = 0, nskip, 2 nskip, ...
-    < N - 1; g is the statistical inefficiency of x[t0:], n_eff = N_eff(t0).
-    ``nskip`` defaults to max(1, N // 1000) (1000 candidate starts at most).
+    < min(N - 1, ``max_start``); g is the statistical inefficiency of x[t0:],
+    n_eff = N_eff(t0). ``nskip`` defaults to max(1, N // 1000) (1000 candidate starts at
+    most). ``max_start`` (default: none) keeps the search off the tail of a short series,
+    where a few dozen samples look uncorrelated (g = 1) and out-count the whole
+    correlated series: on N = 240 rows with g ~ 10, N_eff = 29 from the last 29 rows
+    beats 24 from all of them (measured on forcespace's N = 200 runs at sigma = 1).
 
     >>> import numpy as np
     >>> x = np.r_[np.full(50, 10.0), np.random.default_rng(1).normal(size=950)]
@@ -128,8 +132,9 @@ def detect_equilibration(
     step = max(1, n // 1000) if nskip is None else int(nskip)
     if step < 1:
         raise ParameterError(f"nskip={nskip} must be >= 1")
+    stop = n - 1 if max_start is None else max(1, min(n - 1, int(max_start)))
     best = (0, 1.0, -math.inf)
-    for t0 in range(0, n - 1, step):
+    for t0 in range(0, stop, step):
         g = _inefficiency_fft(a[t0:], mintime)
         n_eff = (n - t0) / g
         if n_eff > best[2]:

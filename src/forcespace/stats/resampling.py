@@ -76,9 +76,10 @@ def block_jackknife_ratio(
     """R = sum w a / sum w b and its block-jackknife standard error over ``n_blocks``.
 
     numerator a, denominator b, weights w: (N,) rows in time order (e.g. each row's
-    time step, or its strain step gamma_dot dt, negative where the flow ran back). The rows are split into ``n_blocks`` consecutive blocks
-    (``numpy.array_split``: the first N mod B blocks hold one row more); leaving out
-    block b gives R_(b). Returns ``(R, stderr)``.
+    time step, or its strain step gamma_dot dt, negative where the flow ran back).
+    The rows are split into ``n_blocks`` consecutive blocks (``numpy.array_split``: the
+    first N mod B blocks hold one row more); leaving out block b gives R_(b). Returns
+    ``(R, stderr)``.
 
     For a weighted mean (b = 1) of two equal blocks the error is half their difference:
 

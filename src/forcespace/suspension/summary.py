@@ -8,8 +8,9 @@ averaged over time, weighted by each row's time step, over a steady-state window
   detection of Chodera (J. Chem. Theory Comput. 12, 1799 (2016); pymbar's
   ``detect_equilibration``, :func:`forcespace.stats.detect_equilibration`) puts it, on
   the shear-rate and the pressure rows (the later of the two starts), never before
-  ``strain_min`` if that is set and never after the run's midpoint; the start used is
-  reported (``steady_start_strain``);
+  ``strain_min`` if that is set, the start searched over the first half of the rows (on
+  a short series the last few dozen rows look uncorrelated and would win); the start
+  used is reported (``steady_start_strain``);
 * ``window = "fixed"``: from ``strain_min`` (default: the run's
   ``equilibration_strain``) on, or the second half of the run when that leaves fewer
   than ``2 n_blocks`` rows (the behaviour before the detection existed).
@@ -223,7 +224,7 @@ def steady_mask(traj: Trajectory, params: SummaryParams) -> np.ndarray:
     ``equilibration_strain``) on; the second half of the run when that leaves fewer
     than ``2 n_blocks`` rows. ``"detected"``: from the later of the equilibration starts
     detected on the shear-rate and pressure rows at strain >= ``strain_min`` (default
-    0), at the latest the run's middle row (module docstring).
+    0), searched over the first half of those rows (module docstring).
     """
     rh = traj.rheology
     if params.window == "fixed":
@@ -236,8 +237,12 @@ def steady_mask(traj: Trajectory, params: SummaryParams) -> np.ndarray:
     rows = np.flatnonzero(rh.strain >= floor)
     if rows.size < 2 * params.n_blocks:  # too short to detect anything: the second half
         return rh.strain >= 0.5 * rh.strain[-1]
-    t0 = max(detect_equilibration(series[rows])[0] for series in (rh.shear_rate, rh.pressure))
-    first = rows[min(t0, rows.size // 2)]
+    half = rows.size // 2 + 1  # candidate starts: the first half of the rows
+    t0 = max(
+        detect_equilibration(series[rows], max_start=half)[0]
+        for series in (rh.shear_rate, rh.pressure)
+    )
+    first = rows[t0]
     mask = np.zeros(rh.strain.size, dtype=bool)
     mask[first:] = True
     return mask
