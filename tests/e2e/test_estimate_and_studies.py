@@ -235,6 +235,8 @@ def test_vertex_rates_follow_the_two_measured_sizes() -> None:
 # Points measured to shear-jam or stall in forcespace's model (docs/studies.md, "Points
 # that shear-jam"; benchmarks/steps_per_strain.py): no shipped study may hold them.
 JAMMED = {(0.80, 100.0), (0.80, 50.0), (0.80, 20.0), (0.79, 100.0)}
+# and at N = 500 in the workstation study's own run (its seed; another start flowed)
+JAMMED_IN = {"paper": JAMMED, "workstation": JAMMED | {(0.79, 20.0)}}
 
 
 @pytest.mark.parametrize("name", ["paper", "workstation"])
@@ -244,7 +246,7 @@ def test_shipped_studies_calibrate_at_a_grid_point_that_flows(name: str) -> None
     study-wide job of docs/cluster.md would never start)."""
     study = _load(name)
     grid = {(p.phi, p.sigma) for p in study.grid}
-    assert not grid & JAMMED
+    assert not grid & JAMMED_IN[name]
     cal = study.params_for("calibrate")
     rheo = study.params_for("rheology")
     assert (cal.point_phi, cal.point_sigma) in grid or cal.mode == "fixed"
@@ -261,5 +263,5 @@ def test_the_workstation_study_is_the_papers_grid_at_n_500() -> None:
     assert sim.n_particles == 500 and ws.replicas == 1
     rows = {phi: sorted(p.sigma for p in ws.grid if p.phi == phi) for phi in (0.76, 0.77, 0.78)}
     assert all(r == [1, 2, 5, 10, 20, 50, 100] for r in rows.values())
-    assert sorted(p.sigma for p in ws.grid if p.phi == 0.79) == [1, 2, 5, 10, 20]
-    assert len(ws.grid) == 26
+    assert sorted(p.sigma for p in ws.grid if p.phi == 0.79) == [1, 2, 5, 10]
+    assert len(ws.grid) == 25
