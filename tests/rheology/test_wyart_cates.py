@@ -74,6 +74,20 @@ def test_fit_recovers_parameters_from_noisy_viscosities() -> None:
         true, got, sd = getattr(WC, name), getattr(fit.model, name), fit.errors[name]
         assert abs(got - true) < 5 * sd + 1e-6, (name, got, true, sd)
     assert 0.3 < fit.chi2_per_dof < 2.0
+    assert fit.at_bound == ()
+
+
+def test_a_parameter_the_data_cannot_fix_is_reported_at_its_bound() -> None:
+    """Viscosities of one phi far from jamming that do not thicken (eta_r = 30 at every
+    sigma): phi_J0 and phi_J^mu run to the top of their range (0.99), and the fit says
+    so instead of offering 0.99 as a measurement."""
+    phi = np.array([0.60, 0.62])
+    sigma = np.logspace(0, 2, 5)
+    eta = np.full((2, 5), 30.0) * np.array([[1.0], [1.05]])
+    fit = fit_wyart_cates(phi, sigma, eta, 0.02 * eta)
+    assert "phi_j0" in fit.at_bound
+    assert fit.model.phi_j0 == pytest.approx(0.99, abs=1e-6)
+    assert set(fit.at_bound) <= {"phi_j0", "phi_jmu", "sigma_star", "beta", "alpha_s"}
 
 
 def test_fit_with_frictional_fraction() -> None:

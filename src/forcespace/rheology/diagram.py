@@ -159,6 +159,8 @@ class FlowDiagram(Result):
     wyart_cates: WyartCates | None = None
     wyart_cates_errors: dict[str, float] | None = None
     wyart_cates_chi2: float | None = None
+    # Wyart-Cates parameters the fit left on a bound of their range (not determined)
+    wyart_cates_at_bound: tuple[str, ...] = ()
     eta_wc_fine: FloatArray | None = None
     dst_roots_wc: FloatArray | None = None
     phi_line: FloatArray | None = None  # (n_phi_line,)
@@ -479,6 +481,7 @@ def _wyart_cates_part(
         "wyart_cates": wc,
         "wyart_cates_errors": dict(fit.errors),
         "wyart_cates_chi2": fit.chi2_per_dof,
+        "wyart_cates_at_bound": fit.at_bound,
         "eta_wc_fine": wc.eta_r(phi[:, None], sigma_fine[None, :]),
         "dst_roots_wc": pad_roots([wc.dst_roots(p, rng) for p in phi], params.max_roots),
         "phi_line": phi_line,

@@ -136,6 +136,9 @@ class WyartCatesFit:
     errors: dict[str, float]
     chi2_per_dof: float
     n_points: int
+    # parameters the fit left on a bound of their range (least_squares' active_mask):
+    # their values say where the range ends, not what the data determine
+    at_bound: tuple[str, ...] = ()
 
 
 _NAMES = ("phi_j0", "phi_jmu", "sigma_star", "beta", "alpha_s")
@@ -148,6 +151,13 @@ def fit_frictional_fraction(
 
     Returns (sigma*, beta, error of sigma*, error of beta).
     """
+    return _fit_frictional(sigma, fraction, err)[:4]
+
+
+def _fit_frictional(
+    sigma: ArrayLike, fraction: ArrayLike, err: ArrayLike | None
+) -> tuple[float, float, float, float, tuple[str, ...]]:
+    """:func:`fit_frictional_fraction` and the names of the parameters left on a bound."""
     sigma = np.asarray(sigma, dtype=float).ravel()
     fr = np.asarray(fraction, dtype=float).ravel()
     e = np.full(fr.shape, 0.02) if err is None else np.asarray(err, dtype=float).ravel()
@@ -162,7 +172,10 @@ def fit_frictional_fraction(
     res = least_squares(resid, [0.0, 1.0], bounds=([-12.0, 0.05], [12.0, 10.0]))
     cov = _covariance(res)
     s_star = math.exp(res.x[0])
-    return s_star, float(res.x[1]), s_star * math.sqrt(cov[0, 0]), math.sqrt(cov[1, 1])
+    at_bound = tuple(n for n, a in zip(("sigma_star", "beta"), res.active_mask) if a != 0)
+    return (
+        s_star, float(res.x[1]), s_star * math.sqrt(cov[0, 0]), math.sqrt(cov[1, 1]), at_bound
+    )  # fmt: skip
 
 
 def fit_wyart_cates(
@@ -200,8 +213,11 @@ def fit_wyart_cates(
     )
     fixed: dict[str, float] = {}
     fixed_err: dict[str, float] = {}
+    fixed_at_bound: tuple[str, ...] = ()
     if frictional_fraction is not None:
-        s_star, beta, ds, db = fit_frictional_fraction(ss, frictional_fraction, frictional_err)
+        s_star, beta, ds, db, fixed_at_bound = _fit_frictional(
+            ss, frictional_fraction, frictional_err
+        )
         fixed = {"sigma_star": s_star, "beta": beta}
         fixed_err = {"sigma_star": ds, "beta": db}
     free = [n for n in _NAMES if n not in fixed]
@@ -254,11 +270,13 @@ def fit_wyart_cates(
     for k, n in enumerate(free):
         sd = math.sqrt(max(cov[k, k], 0.0))
         errors[n] = sd * vals[n] if n in ("sigma_star", "alpha_s") else sd
+    at_bound = fixed_at_bound + tuple(n for n, a in zip(free, res.active_mask) if a != 0)
     return WyartCatesFit(
         model=WyartCates(**vals),
         errors=errors,
         chi2_per_dof=float(np.sum(res.fun**2) / dof),
         n_points=int(ok.sum()),
+        at_bound=tuple(n for n in _NAMES if n in at_bound),
     )
 
 
