@@ -61,6 +61,8 @@ COLUMNS: tuple[Column, ...] = (
     Column("frictional_fraction", "summarize", "frictional fraction of contacts"),
     Column("contacts_per_particle", "summarize", "contacts per particle"),
     Column("max_overlap", "summarize", "largest overlap / a"),
+    Column("steady_start_strain", "summarize", r"start of the steady window (strain $\gamma$)"),
+    Column("n_independent", "summarize", "independent samples of the averages ($N/g$)"),
     Column("sigma_box", "tile", r"$\Gamma_{yy}$ (tiling box $\sigma$) [$F_s$]", "F_s"),
     Column("p_script", "tile", r"$\mathcal{P}$ (tiling pressure) [$F_s$]", "F_s"),
     Column("n1_script", "tile", r"$\mathcal{N}_1$ (tiling) [$F_s$]", "F_s"),
@@ -192,6 +194,8 @@ def _from_summarize(r: Any) -> dict[str, tuple[float, float]]:
         "frictional_fraction": (_f(r.frictional_fraction), _f(r.frictional_fraction_err)),
         "contacts_per_particle": (_f(r.contacts_per_particle), math.nan),
         "max_overlap": (_f(r.max_overlap), math.nan),
+        "steady_start_strain": (_f(getattr(r, "steady_start_strain", math.nan)), math.nan),
+        "n_independent": (_f(getattr(r, "n_independent", math.nan)), math.nan),
     }
 
 
