@@ -69,6 +69,9 @@ __all__ = [
 ]
 
 
+Rows = Sequence[np.ndarray]
+"""One array of rows per replica (their steady windows, in replica order)."""
+
 WINDOWS = ("detected", "fixed")
 """How the steady-state window starts (module docstring)."""
 
@@ -153,11 +156,7 @@ def time_weighted_mean(values: np.ndarray, dt: np.ndarray, n_blocks: int) -> tup
 
 
 def replica_ratio(
-    numerators: Sequence[np.ndarray],
-    denominators: Sequence[np.ndarray],
-    weights: Sequence[np.ndarray],
-    n_blocks: int,
-    scatter: bool = True,
+    numerators: Rows, denominators: Rows, weights: Rows, n_blocks: int, scatter: bool = True
 ) -> tuple[float, float]:
     """sum w a / sum w b over several replicas' rows pooled, and its standard error.
 
@@ -183,7 +182,7 @@ def replica_ratio(
 
 
 def replica_weighted_mean(
-    values: Sequence[np.ndarray], dt: Sequence[np.ndarray], n_blocks: int, scatter: bool = True
+    values: Rows, dt: Rows, n_blocks: int, scatter: bool = True
 ) -> tuple[float, float]:
     """Time-weighted mean of several replicas' rows pooled, and its standard error
     (:func:`replica_ratio` with denominator 1).
@@ -196,11 +195,7 @@ def replica_weighted_mean(
 
 
 def mean_of_ratios(
-    numerators: Sequence[np.ndarray],
-    denominators: Sequence[np.ndarray],
-    weights: Sequence[np.ndarray],
-    n_blocks: int,
-    scatter: bool = True,
+    numerators: Rows, denominators: Rows, weights: Rows, n_blocks: int, scatter: bool = True
 ) -> tuple[float, float]:
     """<a/b>_w, the weighted mean of the per-row ratios, and its error, replicas pooled.
 
