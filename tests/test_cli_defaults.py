@@ -189,3 +189,13 @@ def test_simulate_sigma_is_the_imposed_stress() -> None:
     helps = {a.option_strings[0]: a.help for a in _actions("simulate") if a.option_strings}
     assert "imposed shear stress" in helps["--sigma"]
     assert "--sigma-box" not in helps
+
+
+def test_run_and_report_share_the_report_points_flag() -> None:
+    """`forcespace run --report-points` reaches the report it builds as `report --points`."""
+    parser = build_parser()
+    run = parser.parse_args(["run", "demo", "--report-points", "representative"])
+    report = parser.parse_args(["report", "somewhere", "--points", "representative"])
+    assert run.points == report.points == "representative"
+    assert parser.parse_args(["run", "demo"]).points == "all"
+    assert parser.parse_args(["report", "somewhere"]).points == "all"

@@ -28,13 +28,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--partial", action="store_true", help="draw what exists even if results are missing"
     )
+    add_points_argument(parser, "--points")
+
+
+def add_points_argument(parser: argparse.ArgumentParser, flag: str) -> None:
+    """The flag that says where a report's per-point figures are drawn (``points`` of
+    :func:`forcespace.report.build_report`), for ``report`` and for ``run``'s report."""
     parser.add_argument(
-        "--points",
+        flag,
+        dest="points",
         choices=("all", "representative"),
         default="all",
-        help="where the per-point figures are drawn: 'all', at every grid point (default all), "
-        "or 'representative', only at the points nearest the paper's examples (a large "
-        "study's report stays a few MB)",
+        help="where the report's per-point figures are drawn: 'all', at every grid point "
+        "(default all), or 'representative', only at the points nearest the paper's "
+        "examples (a large study's report stays a few MB)",
     )
 
 

@@ -26,6 +26,7 @@ from forcespace.commands._config import (
     keep_study_file,
     starting_line,
 )
+from forcespace.commands.report import add_points_argument
 from forcespace.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -94,6 +95,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="do not build <root>/report/index.html at the end of a full run",
     )
+    add_points_argument(parser, "--report-points")
 
 
 def study_file(name: Path) -> Path:
@@ -272,6 +274,6 @@ def run_stages(args: argparse.Namespace, pipeline: Sequence[Stage], *, paper: bo
     if full_pipeline and not args.no_report:
         from forcespace.report import build_report
 
-        index = build_report(outcome.root, study_copy)
+        index = build_report(outcome.root, study_copy, points=args.points)
         print(f"{study.name}: report in {index}")
     return 0
