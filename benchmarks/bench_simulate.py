@@ -12,6 +12,11 @@ step count, against LF_DEM's reference (METHODS.md 10: 220 s at N = 500, 1530 s 
 N = 2000 on this machine kind; target <= 1/3 of it at N = 2000), and the time of one
 factorization + two solves of the last step's matrix with every installed sparse
 back-end (PARDISO, CHOLMOD, qdldl), as ratios to the fastest, measured in the same run.
+Where ``pypardiso`` is installed (issue 15 item 8: the library beside forcespace's own
+ctypes binding of the same PARDISO), it is timed on the same matrix as a step would use
+it: ``factorize`` (phase 12: its analysis runs again for every new matrix) and
+``solve``; ``pydiso`` has no wheel for this Python (its 0.2.0 sdist needs MKL's
+development files), so it is not timed.
 
 The steps per strain of the timed window are those of a transient right after a random
 start, a few times fewer than in steady state (about 29,000-40,000 at this state with
@@ -64,7 +69,39 @@ def backend_times(engine: Engine, repeats: int = 20) -> dict[str, float]:
         solver.factor(engine.last_data)  # the analysis, outside the timing
         times = [_floor(solver, engine.last_data, rhs) for _ in range(repeats)]
         out[name] = 1e3 * float(np.median(times))
+    library = pypardiso_ms(engine, rhs, repeats)
+    if library is not None:
+        out["pypardiso (library)"] = library
     return out
+
+
+def pypardiso_ms(engine: Engine, rhs: np.ndarray, repeats: int) -> float | None:
+    """Median ms of pypardiso's factorize + solve of the last matrix (None if absent).
+
+    PARDISO's SPD mode (mtype 2) on the upper triangle in CSR, which is the pattern's
+    lower CSC read row-wise. Each repeat hands it a fresh copy of the values, as every
+    step does (pypardiso keeps a factor only for a matrix equal to the one it factored).
+    """
+    try:
+        from pypardiso import PyPardisoSolver
+    except ImportError:
+        return None
+    import scipy.sparse as sp
+
+    dim = 3 * engine.pattern.n
+    solver = PyPardisoSolver(mtype=2)
+    times = []
+    for _ in range(repeats):
+        upper = sp.csr_matrix(
+            (engine.last_data.copy(), engine.pattern.indices, engine.pattern.indptr),
+            shape=(dim, dim),
+        )
+        t0 = time.perf_counter()
+        solver.factorize(upper)
+        solver.solve(upper, rhs)
+        times.append(time.perf_counter() - t0)
+    solver.free_memory(everything=True)
+    return 1e3 * float(np.median(times))
 
 
 def bench(n: int, steps: int, warmup_strain: float, solver: str) -> dict:

@@ -94,3 +94,45 @@ def test_missing_library_is_reported(monkeypatch):
     finally:
         monkeypatch.delenv(mkl_pardiso.MKL_RT_VARIABLE)
         mkl_pardiso._library.cache_clear()
+
+
+@needs_mkl
+def test_an_ilp64_environment_is_not_misread():
+    """MKL_INTERFACE_LAYER=ILP64 in the environment: the binding asks for LP64 first
+    (which takes precedence), so PARDISO is used and solves right; where MKL was fixed to
+    ILP64 before (a first MKL_Set_Interface_Layer(1)), PARDISO is refused with a reason
+    and the auto solver falls back."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import numpy as np, scipy.sparse as sp\n"
+        "from forcespace.suspension import mkl_pardiso as m\n"
+        "from forcespace.suspension.resistance import resolve_solver\n"
+        "import sys\n"
+        "if sys.argv[1] == 'fixed':\n"
+        "    import ctypes\n"
+        "    ctypes.CDLL(m._candidates()[0]).MKL_Set_Interface_Layer(1)\n"
+        "if not m.pardiso_available():\n"
+        "    print('refused', resolve_solver('auto'), m.unavailable_reason())\n"
+        "    raise SystemExit\n"
+        "a = sp.random(60, 60, density=0.1, random_state=1)\n"
+        "a = (a @ a.T + 60 * sp.eye(60)).tocsr()\n"
+        "up = sp.triu(a).tocsr(); up.sort_indices()\n"
+        "f = m.PardisoCholesky(up.indptr, up.indices)\n"
+        "f.factor(up.data)\n"
+        "b = np.arange(60.0)\n"
+        "print('solved', float(np.abs(a @ f.solve(b) - b).max()))\n"
+    )
+    env = {**os.environ, "MKL_INTERFACE_LAYER": "ILP64"}
+    for mode in ("env", "fixed"):
+        out = subprocess.run(
+            [sys.executable, "-c", script, mode], env=env, capture_output=True, text=True,
+            check=True,
+        ).stdout.split()  # fmt: skip
+        if mode == "env":
+            assert out[0] == "solved" and float(out[1]) < 1e-9, out
+        else:
+            assert out[:2] in (["refused", "cholmod"], ["refused", "qdldl"]), out
+            assert "ILP64" in " ".join(out)

@@ -20,6 +20,19 @@ in ``sys.prefix/lib``, by ``ctypes.util.find_library``, or at the path in the
 environment variable ``FORCESPACE_MKL_RT``. It is switched to MKL's sequential
 threading layer (and PARDISO's domain to one thread, for a process where MKL was
 loaded first), so a task uses one core and its result is reproducible bit for bit.
+
+The binding passes 32-bit integers, so it asks MKL for its LP64 interface before any
+other call (``MKL_Set_Interface_Layer``, which takes precedence over the environment
+variable ``MKL_INTERFACE_LAYER``). Where MKL answers with another layer (it was fixed
+to ILP64 by whatever loaded it first in the process), the library is not used:
+``pardiso_available()`` is False, :func:`unavailable_reason` says why, and the
+simulator's ``auto`` solver takes CHOLMOD or qdldl instead of misreading its indices.
+
+Why a binding of its own rather than a library: ``pypardiso`` 0.4.7, timed on the same
+matrices in the same runs (``benchmarks/bench_simulate.py``, 2026-12-17, 3 runs),
+factorizes and solves in 1.7-2.8x the time at N = 500 and 1.7-2.0x at N = 2000
+(51-58 ms against 26-31 ms): it redoes the analysis for every new matrix and copies
+and compares the matrix on every call. ``pydiso`` has no wheel for Python 3.11 here.
 """
 
 from __future__ import annotations
@@ -39,6 +52,7 @@ from forcespace.errors import ConvergenceError
 MKL_RT_VARIABLE = "FORCESPACE_MKL_RT"
 
 _MTYPE_SPD = 2
+_MKL_INTERFACE_LP64 = 0  # mkl_service.h; ILP64 is 1, the GNU variants add 2
 _MKL_THREADING_SEQUENTIAL = 1  # mkl_service.h
 _MKL_DOMAIN_PARDISO = 4  # mkl_types.h
 
@@ -68,14 +82,27 @@ def _candidates() -> list[str]:
     return found
 
 
+_UNAVAILABLE: list[str] = []  # why the last candidate libraries were not used
+
+
 @cache
 def _library() -> ctypes.CDLL | None:
-    """libmkl_rt, loaded once and set to one thread; None when there is none."""
+    """libmkl_rt, loaded once, LP64, set to one thread; None when there is none."""
+    _UNAVAILABLE.clear()
     for path in _candidates():
         try:
             lib = ctypes.CDLL(path)
             lib.pardiso  # noqa: B018 - the symbol must be there
         except (OSError, AttributeError):
+            continue
+        lib.MKL_Set_Interface_Layer.argtypes = [ctypes.c_int]
+        lib.MKL_Set_Interface_Layer.restype = ctypes.c_int
+        layer = lib.MKL_Set_Interface_Layer(_MKL_INTERFACE_LP64)
+        if layer & 1:  # ILP64: 64-bit indices, which this binding would misread
+            _UNAVAILABLE.append(
+                f"{path}: MKL's interface layer is ILP64 ({layer}), fixed before forcespace "
+                "asked for LP64 (MKL_INTERFACE_LAYER or another library loaded MKL first)"
+            )
             continue
         lib.MKL_Set_Threading_Layer.argtypes = [ctypes.c_int]
         lib.MKL_Set_Threading_Layer(_MKL_THREADING_SEQUENTIAL)
@@ -100,6 +127,13 @@ def pardiso_available() -> bool:
     return _library() is not None
 
 
+def unavailable_reason() -> str:
+    """Why PARDISO is not used ("" when it is available)."""
+    if _library() is not None:
+        return ""
+    return "; ".join(_UNAVAILABLE) or "oneMKL PARDISO not found: pip install mkl"
+
+
 class PardisoCholesky:
     """L L^T of a symmetric positive definite matrix given by its upper-CSR pattern.
 
@@ -113,7 +147,7 @@ class PardisoCholesky:
     def __init__(self, indptr: np.ndarray, indices: np.ndarray, ordering: int = 0) -> None:
         lib = _library()
         if lib is None:
-            raise ImportError("oneMKL PARDISO not found: pip install mkl")
+            raise ImportError(unavailable_reason())
         self._lib = lib
         self.n = int(indptr.shape[0] - 1)
         self._ia = np.ascontiguousarray(indptr, dtype=np.int32)

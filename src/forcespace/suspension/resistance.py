@@ -52,7 +52,7 @@ def resolve_solver(name: str, n_particles: int | None = None) -> str:
     CHOLMOD when scikit-sparse is installed and N >= CHOLMOD_MIN_PARTICLES (or N
     unknown), else qdldl (always installable).
     """
-    from forcespace.suspension.mkl_pardiso import pardiso_available
+    from forcespace.suspension.mkl_pardiso import pardiso_available, unavailable_reason
 
     if name == "auto":
         if pardiso_available():
@@ -62,7 +62,7 @@ def resolve_solver(name: str, n_particles: int | None = None) -> str:
     if name == "cholmod" and not cholmod_available():
         raise ParameterError("solver='cholmod' but scikit-sparse is not installed")
     if name == "pardiso" and not pardiso_available():
-        raise ParameterError("solver='pardiso' but oneMKL is not installed (pip install mkl)")
+        raise ParameterError(f"solver='pardiso' but it cannot be used: {unavailable_reason()}")
     if name not in BACKENDS:
         choices = ", ".join(repr(b) for b in ("auto", *BACKENDS))
         raise ParameterError(f"solver={name!r} must be one of {choices}")
