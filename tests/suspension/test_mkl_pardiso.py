@@ -136,3 +136,26 @@ def test_an_ilp64_environment_is_not_misread():
         else:
             assert out[:2] in (["refused", "cholmod"], ["refused", "qdldl"]), out
             assert "ILP64" in " ".join(out)
+
+
+@needs_mkl
+def test_only_pardiso_is_set_to_one_thread():
+    """Loading the binding sets PARDISO's domain to one thread and leaves the process's
+    other MKL domains as the environment set them (MKL_NUM_THREADS=2: BLAS stays at 2),
+    where switching MKL's threading layer to sequential would have made them 1."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import ctypes\n"
+        "from forcespace.suspension import mkl_pardiso as m\n"
+        "lib = m._library()\n"
+        "lib.MKL_Domain_Get_Max_Threads.argtypes = [ctypes.c_int]\n"
+        "print(lib.MKL_Domain_Get_Max_Threads(1), lib.MKL_Domain_Get_Max_Threads(4))\n"
+    )
+    env = {**os.environ, "MKL_NUM_THREADS": "2", "MKL_DYNAMIC": "FALSE"}
+    out = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert out == ["2", "1"], out

@@ -17,9 +17,11 @@ of a 2D contact network well.
 
 The library is the ``mkl`` wheel's ``libmkl_rt`` (``pip install mkl``, x86-64), found
 in ``sys.prefix/lib``, by ``ctypes.util.find_library``, or at the path in the
-environment variable ``FORCESPACE_MKL_RT``. It is switched to MKL's sequential
-threading layer (and PARDISO's domain to one thread, for a process where MKL was
-loaded first), so a task uses one core and its result is reproducible bit for bit.
+environment variable ``FORCESPACE_MKL_RT``. Only PARDISO's own threading domain is
+set to one thread (``MKL_Domain_Set_Num_Threads(1, MKL_DOMAIN_PARDISO)``), so a task
+uses one core and its result is reproducible bit for bit; MKL's threading layer and
+the thread counts of its other domains (BLAS, FFT, ...) are left as the process or the
+environment (``MKL_THREADING_LAYER``, ``MKL_NUM_THREADS``) set them.
 
 The binding passes 32-bit integers, so it asks MKL for its LP64 interface before any
 other call (``MKL_Set_Interface_Layer``, which takes precedence over the environment
@@ -53,7 +55,6 @@ MKL_RT_VARIABLE = "FORCESPACE_MKL_RT"
 
 _MTYPE_SPD = 2
 _MKL_INTERFACE_LP64 = 0  # mkl_service.h; ILP64 is 1, the GNU variants add 2
-_MKL_THREADING_SEQUENTIAL = 1  # mkl_service.h
 _MKL_DOMAIN_PARDISO = 4  # mkl_types.h
 
 #: PARDISO's error codes (oneMKL Developer Reference, pardiso, "error").
@@ -87,7 +88,7 @@ _UNAVAILABLE: list[str] = []  # why the last candidate libraries were not used
 
 @cache
 def _library() -> ctypes.CDLL | None:
-    """libmkl_rt, loaded once, LP64, set to one thread; None when there is none."""
+    """libmkl_rt, loaded once, LP64, PARDISO on one thread; None when there is none."""
     _UNAVAILABLE.clear()
     for path in _candidates():
         try:
@@ -104,8 +105,6 @@ def _library() -> ctypes.CDLL | None:
                 "asked for LP64 (MKL_INTERFACE_LAYER or another library loaded MKL first)"
             )
             continue
-        lib.MKL_Set_Threading_Layer.argtypes = [ctypes.c_int]
-        lib.MKL_Set_Threading_Layer(_MKL_THREADING_SEQUENTIAL)
         lib.MKL_Domain_Set_Num_Threads.argtypes = [ctypes.c_int, ctypes.c_int]
         lib.MKL_Domain_Set_Num_Threads(1, _MKL_DOMAIN_PARDISO)
         p_int = ctypes.POINTER(ctypes.c_int32)
