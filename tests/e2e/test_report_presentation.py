@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from forcespace.report import build, figures
+from forcespace.report import figures, study_figures
 from forcespace.report.load import collect_summary, open_study
 
 REPO = Path(__file__).resolve().parents[2]
@@ -121,7 +121,7 @@ def drawn(tiny_root: Path) -> list[tuple[list[str], list[str]]]:
         results = open_study(tiny_root)
         summary = collect_summary(results)
         figures.stage_figures(results, summary)
-        build._summary_figures(results, summary)
+        study_figures.summary_figures(results, summary)
     finally:
         monkeypatch.undo()
     return recorded

@@ -91,7 +91,7 @@ def test_a_parameter_the_fit_reports_at_a_bound_is_flagged_so() -> None:
 
 
 def test_a_summary_figure_names_the_points_it_has_no_value_for() -> None:
-    from forcespace.report.build import _no_value_note
+    from forcespace.report.study_figures import no_value_note
     from forcespace.report.summary import StudySummary
 
     rows = [{"peak_height": (40.0 + k, 1.0)} for k in range(3)]
@@ -99,13 +99,13 @@ def test_a_summary_figure_names_the_points_it_has_no_value_for() -> None:
     summary = StudySummary.from_rows(
         np.array([0.72, 0.76, 0.76]), np.array([10.0, 1.0, 10.0]), rows, {}
     )
-    note = _no_value_note(summary, "peak_height")
+    note = no_value_note(summary, "peak_height")
     assert "No value at" in note and "= (0.76, 1) (NaN" in note
     rows[1]["peak_height"] = (41.0, 1.0)
     full = StudySummary.from_rows(
         np.array([0.72, 0.76, 0.76]), np.array([10.0, 1.0, 10.0]), rows, {}
     )
-    assert _no_value_note(full, "peak_height") == ""
+    assert no_value_note(full, "peak_height") == ""
 
 
 def test_summary_values_spanning_decades_get_a_log_axis() -> None:

@@ -18,7 +18,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from forcespace.report.figures import ReportFigure, Table, point_title
+from forcespace.report.elements import ReportFigure, Table, point_title
 from forcespace.report.mathtext import math_html, math_text
 from forcespace.study.config import StatePoint
 

@@ -40,7 +40,7 @@ class Column:
 
     ``stage`` is the result it is read from; ``label`` a matplotlib label (with the unit
     in brackets where there is one); ``unit`` a plain-text unit for the tables (``F_s``:
-    the tiling's force unit, see :data:`forcespace.report.figures.FORCE_UNIT_NOTE`).
+    the tiling's force unit, see :data:`forcespace.report.catalog.FORCE_UNIT_NOTE`).
     """
 
     name: str
