@@ -72,10 +72,6 @@ DEFAULTS = {
 # written. Each entry: (file under src/forcespace, value) -> why it is not forcespace.paper.
 NOT_MOVED = {
     ("suspension/laws.py", 15.0): "the 4/15 of Jeffrey-Onishi's Y^A_11, not sigma_box",
-    ("plots/montecarlo.py", 0.3572): "the ideal-gas marker (to move)",
-    ("report/comparison.py", 15.0): "the report's paper column (to move)",
-    ("report/comparison.py", 6.5e-4): "the report's paper column (to move)",
-    ("report/paper.py", 15.0): "the report's table of paper values (to move)",
 }
 DISTINCTIVE = {(float, 15.0), (float, 6.5e-4), (float, 0.3572), (int, 3000)}
 

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 
+from forcespace.paper import IDEAL_GAS_MU_STAR
 from forcespace.plots.axes import axes_or_new
 from forcespace.plots.correlation import FORCE_UNIT
 
@@ -43,7 +44,10 @@ def plot_mu_histogram(run: Any, ax: Axes | None = None, bins: int = 40, **kw: An
     else:
         kw.setdefault("label", f"sampled ({len(run.mu)} records)")
         ax.hist(run.mu, bins=bins, density=True, **kw)
-    ax.axvline(0.3572, color="k", ls="--", lw=0.8, label=r"ideal gas $\mu^*$ = 0.3572")
+    ax.axvline(
+        IDEAL_GAS_MU_STAR, color="k", ls="--", lw=0.8,
+        label=rf"ideal gas $\mu^*$ = {IDEAL_GAS_MU_STAR:g}",
+    )  # fmt: skip
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(r"$P(\mu)$")
     ax.legend(fontsize="small")

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from forcespace.io.hdf5 import is_complete
+from forcespace.paper import F_P_STAR, SIGMA_BOX
 from forcespace.report.elements import Table
 from forcespace.report.load import StudyResults
 from forcespace.report.numbers import phi_dst_text, plus_minus
@@ -166,7 +167,7 @@ def _tiling_rows(summary: StudySummary) -> list[tuple[Any, ...]]:
         (
             "sigma_box = mean Gamma_yy",
             _nanmean(summary.column("sigma_box")[0]),
-            15.0,
+            SIGMA_BOX,
             "set by the force scale F_s (TilingParams.scale = 'sigma_box')",
         ),
         ("|N1-script| / P-script", n1_ratio, "~0", "mean over state points"),
@@ -186,7 +187,7 @@ def _mu_and_dst_rows(summary: StudySummary) -> list[tuple[Any, ...]]:
         (
             "f_p*",
             sc.get("f_p_star", float("nan")),
-            6.5e-4,
+            F_P_STAR,
             "calibrated at one grid point or fixed ([calibrate] mode of the study file)",
         ),
         ("mu_c (theory)", sc.get("mu_c", float("nan")), "mu*(0.80, 100)", ""),

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 
+from forcespace.paper import SIGMA_BOX
+
 __all__ = ["PAPER_POINT_VALUES", "PAPER_REFERENCE_LINES", "PAPER_TEXT", "paper_value"]
 
 PAPER_POINT_VALUES: dict[str, dict[tuple[float, float], float]] = {
@@ -35,7 +37,7 @@ PAPER_POINT_VALUES: dict[str, dict[tuple[float, float], float]] = {
 """Point-specific values of the paper: the radial fit at phi = 0.76, sigma = 10 sigma0 (SI)."""
 
 PAPER_REFERENCE_LINES: dict[str, float] = {
-    "sigma_box": 15.0,
+    "sigma_box": SIGMA_BOX,
     "n1_script": 0.0,
 }
 """Columns for which the paper states one value for every state point (drawn as a line)."""
