@@ -65,7 +65,6 @@ __all__ = [
     "Table",
     "data_axes",
     "figure_points",
-    "finite",
     "force_unit_note",
     "point_title",
     "render_png",
@@ -390,8 +389,3 @@ def state_table(summary: StudySummary, column: str) -> Table:
             (summary.phi[k], summary.sigma[k], values[k], errors[k], "" if ref is None else ref)
         )
     return Table(("phi", "sigma", column, "error", "paper"), tuple(rows))
-
-
-def finite(values: np.ndarray) -> bool:
-    """True if any entry is finite."""
-    return bool(np.any(np.isfinite(np.asarray(values, dtype=float))))
