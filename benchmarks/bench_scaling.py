@@ -80,7 +80,8 @@ from forcespace.estimate import (
 from forcespace.suspension.initial import random_configuration
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.resistance import resolve_solver
-from forcespace.suspension.step import Engine, Model, initial_state, step_forward
+from forcespace.suspension.state import Model
+from forcespace.suspension.step import simulator
 
 
 @dataclasses.dataclass(frozen=True)
@@ -167,12 +168,12 @@ def measure(
     model = Model.from_params(p)
     backend = resolve_solver(p.solver, n)
     x, radii, side = random_configuration(n, phi, np.random.default_rng(seed))
-    state = initial_state(x, radii, (side, side), model)
-    engine = Engine(model, backend)
+    sim = simulator(model, backend, p.integrator)
+    state = sim.init(x, radii, (side, side))
     wall0, cpu0, k = time.perf_counter(), clock(), 0
     marks = []  # (step, strain) through the last quarter of the warm-up
     while state.strain < warmup_strain:
-        state = step_forward(state, engine.evaluate(state), engine, p.integrator)
+        state = sim.step(state, sim.evaluate(state))
         k += 1
         if state.strain >= 0.75 * warmup_strain:
             marks.append((k, state.strain))
@@ -193,7 +194,7 @@ def measure(
         for _ in range(per):
             pairs = state.pair_i
             t0 = clock()
-            state = step_forward(state, engine.evaluate(state), engine, p.integrator)
+            state = sim.step(state, sim.evaluate(state))
             times.append(clock() - t0)
             refs.append(kernel.reference(1))
             rebuilds += state.pair_i is not pairs

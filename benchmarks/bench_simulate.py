@@ -38,10 +38,12 @@ import time
 import numpy as np
 
 from forcespace.errors import ParameterError
+from forcespace.suspension.forces import Evaluation
 from forcespace.suspension.initial import random_configuration
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.resistance import BACKENDS, CholeskySolver, resolve_solver
-from forcespace.suspension.step import Engine, Model, advance, initial_state
+from forcespace.suspension.state import Model, initial_state
+from forcespace.suspension.step import advance, simulator
 
 LFDEM_SECONDS_PER_STRAIN = {500: 220.0, 2000: 1530.0}
 LFDEM_STEPS_PER_STRAIN = {500: 33_900, 2000: 33_500}
@@ -55,28 +57,29 @@ def _floor(solver: CholeskySolver, data: np.ndarray, rhs: np.ndarray) -> float:
     return time.perf_counter() - t0
 
 
-def backend_times(engine: Engine, repeats: int = 20) -> dict[str, float]:
-    """Median ms of one factorization + two solves of the last matrix, per installed back-end."""
-    rhs = np.ones((3 * engine.pattern.n, 2))
+def backend_times(ev: Evaluation, repeats: int = 20) -> dict[str, float]:
+    """Median ms of one factorization + two solves of ``ev``'s matrix, per installed back-end."""
+    pattern, data = ev.system.pattern, ev.system.matrix
+    rhs = np.ones((3 * pattern.n, 2))
     out = {}
     for name in BACKENDS:
         if name == "splu":  # general LU: not a contender
             continue
         try:
-            solver = CholeskySolver(engine.pattern, resolve_solver(name))
+            solver = CholeskySolver(pattern, resolve_solver(name))
         except ParameterError:  # not installed here
             continue
-        solver.factor(engine.last_data)  # the analysis, outside the timing
-        times = [_floor(solver, engine.last_data, rhs) for _ in range(repeats)]
+        solver.factor(data)  # the analysis, outside the timing
+        times = [_floor(solver, data, rhs) for _ in range(repeats)]
         out[name] = 1e3 * float(np.median(times))
-    library = pypardiso_ms(engine, rhs, repeats)
+    library = pypardiso_ms(ev, rhs, repeats)
     if library is not None:
         out["pypardiso (library)"] = library
     return out
 
 
-def pypardiso_ms(engine: Engine, rhs: np.ndarray, repeats: int) -> float | None:
-    """Median ms of pypardiso's factorize + solve of the last matrix (None if absent).
+def pypardiso_ms(ev: Evaluation, rhs: np.ndarray, repeats: int) -> float | None:
+    """Median ms of pypardiso's factorize + solve of ``ev``'s matrix (None if absent).
 
     PARDISO's SPD mode (mtype 2) on the upper triangle in CSR, which is the pattern's
     lower CSC read row-wise. Each repeat hands it a fresh copy of the values, as every
@@ -88,12 +91,13 @@ def pypardiso_ms(engine: Engine, rhs: np.ndarray, repeats: int) -> float | None:
         return None
     import scipy.sparse as sp
 
-    dim = 3 * engine.pattern.n
+    pattern = ev.system.pattern
+    dim = 3 * pattern.n
     solver = PyPardisoSolver(mtype=2)
     times = []
     for _ in range(repeats):
         upper = sp.csr_matrix(
-            (engine.last_data.copy(), engine.pattern.indices, engine.pattern.indptr),
+            (ev.system.matrix.copy(), pattern.indices, pattern.indptr),
             shape=(dim, dim),
         )
         t0 = time.perf_counter()
@@ -109,23 +113,29 @@ def bench(n: int, steps: int, warmup_strain: float, solver: str) -> dict:
     m = Model.from_params(p)
     x, r, side = random_configuration(n, 0.78, np.random.default_rng(1))
     state = initial_state(x, r, (side, side), m)
-    engine = Engine(m, resolve_solver(solver, n))
+    backend = resolve_solver(solver, n)
+    sim = simulator(m, backend)
     while state.strain < warmup_strain:
-        state = advance(state, engine.evaluate(state), m)
+        state = advance(state, sim.evaluate(state), m)
     s0 = state.strain
     rhs = np.ones((3 * n, 2))
     step = floor = 0.0
+    reference = None  # a solver of the current pattern, its analysis outside the timing
     for _ in range(steps):  # step and floor interleaved: both see the same machine load
         t0 = time.perf_counter()
-        state = advance(state, engine.evaluate(state), m)
+        ev = sim.evaluate(state)
+        state = advance(state, ev, m)
         step += time.perf_counter() - t0
-        floor += _floor(engine.solver, engine.last_data, rhs)
+        if reference is None or reference.pattern is not ev.system.pattern:
+            reference = CholeskySolver(ev.system.pattern, backend)
+            reference.factor(ev.system.matrix)
+        floor += _floor(reference, ev.system.matrix, rhs)
     step /= steps
     floor /= steps
     per_strain = steps / (state.strain - s0)
     return {
         "n": n,
-        "solver": engine.solver.backend,
+        "solver": backend,
         "ms_step": 1e3 * step,
         "ms_floor": 1e3 * floor,
         "ratio": step / floor,
@@ -133,21 +143,19 @@ def bench(n: int, steps: int, warmup_strain: float, solver: str) -> dict:
         "s_per_strain": step * per_strain,
         "s_per_strain_lfdem_steps": step * LFDEM_STEPS_PER_STRAIN.get(n, per_strain),
         "pairs": int(state.pair_i.shape[0]),
-        "backends": backend_times(engine),
+        "backends": backend_times(ev),
         "contacts": int((state.contact_state != 0).sum()),
     }
 
 
-def _positions_at(state, engine, integrator: str, strain: float) -> np.ndarray:
+def _positions_at(state, sim, strain: float) -> np.ndarray:
     """Positions at ``strain`` (linear interpolation between the two last steps).
 
     The skin is large enough that the Verlet list (and so the unwrapped frame) never
     changes over the short strain.
     """
-    from forcespace.suspension.step import step_forward
-
     while True:
-        new = step_forward(state, engine.evaluate(state), engine, integrator)
+        new = sim.step(state, sim.evaluate(state))
         if new.pair_i is not state.pair_i:
             raise RuntimeError("Verlet list rebuilt: increase the skin")
         if new.strain >= strain:
@@ -164,16 +172,16 @@ def accuracy(n: int, disp_maxes: list[float], strain: float) -> None:
     x, r, side = random_configuration(n, 0.76, np.random.default_rng(2))
     m0 = Model.from_params(base)
     start = initial_state(x, r, (side, side), m0)
-    engine = Engine(m0, "qdldl")
+    sim0 = simulator(m0, "qdldl")
     for _ in range(300):  # form contacts first
-        start = advance(start, engine.evaluate(start), m0)
+        start = advance(start, sim0.evaluate(start), m0)
     start = replace(start, strain=0.0, strain_rebuild=0.0, disp_na=np.zeros_like(start.disp_na))
 
     def run(integrator: str, disp_max: float) -> tuple[np.ndarray, float]:
         m = Model.from_params(base.replace(disp_max=disp_max))
-        eng = Engine(m, "qdldl")
+        sim = simulator(m, "qdldl", integrator)
         t0 = time.perf_counter()
-        pos = _positions_at(start, eng, integrator, strain)
+        pos = _positions_at(start, sim, strain)
         return pos, time.perf_counter() - t0
 
     ref, _ = run("predictor_corrector", min(disp_maxes) / 4)

@@ -29,7 +29,8 @@ import numpy as np
 from forcespace.suspension.initial import random_configuration
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.resistance import resolve_solver
-from forcespace.suspension.step import Engine, Model, advance, initial_state
+from forcespace.suspension.state import Model, initial_state
+from forcespace.suspension.step import advance, simulator
 
 RUNS = (
     ("explicit", 1e-3),
@@ -55,19 +56,19 @@ def main() -> None:
     model = Model.from_params(base_params)
     x, r, side = random_configuration(n, args.phi, np.random.default_rng(args.seed))
     state = initial_state(x, r, (side, side), model)
-    engine = Engine(model, resolve_solver("auto", n))
+    sim0 = simulator(model, resolve_solver("auto", n))
     while state.strain < args.equilibration:
-        state = advance(state, engine.evaluate(state), model)
+        state = advance(state, sim0.evaluate(state), model)
     print(f"N = {n}, phi = {args.phi}, sigma = {args.sigma}: from strain {state.strain:.3f}, "
           f"{args.strain} strain per run")  # fmt: skip
     print(f"{'springs':>8s} {'disp_max':>8s} {'steps/strain':>12s} {'v_max/rate':>10s} "
           f"{'v_na/rate':>9s} {'overlap':>8s} {'rate':>8s} {'wall s':>6s}")  # fmt: skip
     for springs, disp in RUNS:
         m = Model.from_params(base_params.replace(disp_max=disp, springs=springs))
-        eng = Engine(m, resolve_solver("auto", n))
+        sim = simulator(m, resolve_solver("auto", n))
         s, rows, start = state, [], time.perf_counter()
         while s.strain < state.strain + args.strain:
-            ev = eng.evaluate(s)
+            ev = sim.evaluate(s)
             uv = ev.velocity.reshape(n, 3)
             v_na = np.hypot(uv[:, 0] - ev.shear_rate * s.positions[:, 1], uv[:, 1]).max()
             rows.append((disp / ev.dt_accuracy / ev.shear_rate, v_na / ev.shear_rate,

@@ -57,7 +57,8 @@ import numpy as np
 from forcespace.io.lfdem import load_lfdem
 from forcespace.suspension import kernels, laws
 from forcespace.suspension.params import SuspensionParams
-from forcespace.suspension.step import Engine, Model, State, build_pairs
+from forcespace.suspension.state import Model, State, build_pairs
+from forcespace.suspension.step import simulator
 from forcespace.units import SIGMA0
 
 COMBINATIONS = (
@@ -177,11 +178,11 @@ def hydrodynamic(s, base: SuspensionParams) -> tuple[dict, dict]:
         p = dataclasses.replace(base, lubrication_stress=stress, lubrication_distance=distance)
         model = Model.from_params(p)
         state = state_of(s, model)
-        ev = Engine(model, "splu").evaluate(state)
+        ev = simulator(model, "splu").evaluate(state)
         eta[stress, distance] = float(ev.stress_unit_rate[1] / SIGMA0)
         # the pair forces of U_H: linear in the rate, f(rate 2) - f(rate 1) at fixed springs
         ev1, ev2 = (
-            Engine(Model.from_params(p.replace(control="rate", shear_rate=g)), "splu").evaluate(
+            simulator(Model.from_params(p.replace(control="rate", shear_rate=g)), "splu").evaluate(
                 state
             )
             for g in (1.0, 2.0)
@@ -229,8 +230,8 @@ def shear_rates(s, base: SuspensionParams) -> dict:
         model = Model.from_params(p)
         state = state_of(s, model)
         state = dataclasses.replace(state, xi_t=tangential_stretch(s, state))
-        ev = Engine(model, "splu").evaluate(state)
-        total = sum(ev.stress.values()) / SIGMA0
+        ev = simulator(model, "splu").evaluate(state)
+        total = ev.stress.total / SIGMA0
         press = -0.5 * (total[0] + total[2])
         out[stress, distance] = (ev.shear_rate, press, total[1] / press)
     return out
@@ -255,8 +256,8 @@ def sigma1_states(strain: float) -> dict:
             model = Model.from_params(
                 p.replace(lubrication_stress=stress, lubrication_distance=distance)
             )
-            ev = Engine(model, "splu").evaluate(state)
-            total = sum(ev.stress.values()) / SIGMA0
+            ev = simulator(model, "splu").evaluate(state)
+            total = ev.stress.total / SIGMA0
             press = -0.5 * (total[0] + total[2])
             rows[stress, distance] = (p.sigma / ev.shear_rate, press, total[1] / press)
         out[phi] = rows

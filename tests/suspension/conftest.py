@@ -10,7 +10,7 @@ import pytest
 from forcespace.suspension.initial import random_configuration
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.rheology import Rheology
-from forcespace.suspension.step import Model, initial_state
+from forcespace.suspension.state import Model, initial_state
 
 
 def make_state(n=60, phi=0.7, seed=3, **kw):

@@ -21,7 +21,8 @@ import pytest
 
 from forcespace.suspension import kernels, laws
 from forcespace.suspension.params import SuspensionParams
-from forcespace.suspension.step import Engine, Model, initial_state
+from forcespace.suspension.state import Model, initial_state
+from forcespace.suspension.step import simulator
 from forcespace.suspension.summary import SummaryParams, mean_of_ratios, summarize
 from forcespace.units import SIGMA0
 from sample_paths import LFDEM_INT as INT
@@ -74,7 +75,7 @@ def _two_disks(xi: float, **kw):
 def _unit_rate_normal_force(state, p) -> float:
     """The normal lubrication force of U_H: f(rate 2) - f(rate 1) (linear in the rate)."""
     evs = [
-        Engine(Model.from_params(p.replace(shear_rate=g)), "splu").evaluate(state)
+        simulator(Model.from_params(p.replace(shear_rate=g)), "splu").evaluate(state)
         for g in (1.0, 2.0)
     ]
     k = np.flatnonzero(evs[0].active)
@@ -103,7 +104,7 @@ def test_stresslet_is_the_dipole_at_the_radii_sum(xi) -> None:
     lub = {}
     for stress in ("dipole", "stresslet"):
         state, m, _ = _two_disks(xi, lubrication_distance="radii_sum", lubrication_stress=stress)
-        ev = Engine(m, "splu").evaluate(state)
+        ev = simulator(m, "splu").evaluate(state)
         lub[stress] = ev.stress_unit_rate[1] - SIGMA0  # less the solvent
     assert lub["stresslet"] / lub["dipole"] == pytest.approx(r0 / r, rel=1e-10)
 
@@ -126,9 +127,9 @@ def test_each_choice_keeps_force_balance(combo, dense_state) -> None:
     state, _, p = dense_state
     p = p.replace(lubrication_stress=combo[0], lubrication_distance=combo[1])
     m = Model.from_params(p)
-    ev = Engine(m, "splu").evaluate(state, check_residual=True)
+    ev = simulator(m, "splu").evaluate(state, check_residual=True)
     assert ev.residual < 1e-9
-    total = sum(ev.stress.values())[1]
+    total = ev.stress.total[1]
     assert total == pytest.approx(p.sigma * SIGMA0, rel=1e-9)
 
 

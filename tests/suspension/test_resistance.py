@@ -14,7 +14,8 @@ from forcespace.suspension.resistance import (
     cholmod_available,
     resolve_solver,
 )
-from forcespace.suspension.step import Engine, advance, pair_terms
+from forcespace.suspension.state import pair_terms
+from forcespace.suspension.step import simulator
 
 from .conftest import make_state
 
@@ -35,9 +36,9 @@ def _matrix(state, m):
 
 def _contact_state():
     state, m, _ = make_state(n=40, phi=0.75, seed=5)
-    eng = Engine(m, "qdldl")
+    sim = simulator(m, "qdldl")
     for _ in range(150):  # let contacts form
-        state = advance(state, eng.evaluate(state), m)
+        state = sim.step(state, sim.evaluate(state))
     return state, m
 
 
@@ -86,9 +87,9 @@ def test_pardiso_and_qdldl_give_the_same_trajectory() -> None:
     state, m, _ = make_state(n=40, phi=0.75, seed=5)
     runs = {}
     for backend in ("pardiso", "qdldl"):
-        s, eng = state, Engine(m, backend)
+        s, sim = state, simulator(m, backend)
         for _ in range(200):  # contacts form, the Verlet list is rebuilt on the way
-            s = advance(s, eng.evaluate(s), m)
+            s = sim.step(s, sim.evaluate(s))
         runs[backend] = s
     a, b = runs["pardiso"], runs["qdldl"]
     assert a.step == b.step and np.array_equal(a.contact_state, b.contact_state)

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from forcespace.suspension.params import SuspensionParams
+from forcespace.suspension.resistance import CholeskySolver
 from forcespace.suspension.rheology import make_snapshot
-from forcespace.suspension.step import Engine, Model, advance, initial_state, pair_terms
+from forcespace.suspension.state import Model, initial_state, pair_terms
+from forcespace.suspension.step import advance, simulator
 from forcespace.units import SIGMA0
 
 
@@ -25,7 +27,7 @@ def test_isolated_sphere_moves_with_the_flow():
     """Far apart: U = U_inf(y) = (rate y, 0), Omega = -rate/2, no force; eta_r = 1."""
     state, m = _two(20.0, sigma=10.0)
     assert state.pair_i.size == 0
-    ev = Engine(m, "qdldl").evaluate(state)
+    ev = simulator(m, "qdldl").evaluate(state)
     assert ev.shear_rate == pytest.approx(10.0, rel=1e-12)  # solvent only: eta_r = 1
     u = ev.velocity.reshape(2, 3)
     assert np.allclose(u[:, 0], ev.shear_rate * state.positions[:, 1], rtol=1e-12)
@@ -40,12 +42,13 @@ def test_two_spheres_pushed_together_follow_reynolds():
 
     for xi in (0.005, 0.05, 0.2):
         state, m = _two(2.0 + xi, control="rate", shear_rate=1.0)
-        eng = Engine(m, "qdldl")
-        eng.evaluate(state)  # factor R at this geometry
+        system = simulator(m, "qdldl").evaluate(state).system  # R at this geometry
+        solver = CholeskySolver(system.pattern, "qdldl")
+        solver.factor(system.matrix)
         f = 0.37
         rhs = np.zeros(6)
         rhs[0], rhs[3] = f, -f  # push 1 along +x, 2 along -x
-        u = eng.solver.solve(rhs)
+        u = solver.solve(rhs)
         approach = u[0] - u[3]
         expected = f / (0.5 + 1.0 / (4.0 * (xi + m.delta)))
         assert approach == pytest.approx(expected, rel=1e-10)
@@ -57,11 +60,11 @@ def test_two_spheres_pushed_together_follow_reynolds():
 def test_stress_control_residual_and_balance(dense_state):
     """sigma_xy = target and R U = F to solver precision at every step; snapshot balance."""
     state, m, p = dense_state
-    eng = Engine(m, "qdldl")
+    sim = simulator(m, "qdldl")
     worst_err = worst_res = 0.0
     for _ in range(200):
-        ev = eng.evaluate(state, check_residual=True)
-        total = sum(v[1] for v in ev.stress.values())
+        ev = sim.evaluate(state, check_residual=True)
+        total = ev.stress.total[1]
         worst_err = max(worst_err, abs(total - m.sigma_code) / m.sigma_code)
         worst_res = max(worst_res, ev.residual)
         before, state = state, advance(state, ev, m)
@@ -92,10 +95,10 @@ def test_rate_control_is_linear_in_rate():
     s2, m2, _ = make_state(
         n=40, phi=0.5, seed=2, control="rate", shear_rate=3.0, lambda_repulsion=1e-6
     )
-    e1 = Engine(m1, "qdldl").evaluate(s1)
-    e2 = Engine(m2, "qdldl").evaluate(s2)
-    h1 = e1.stress["lubrication"][1] + e1.stress["solvent"][1]
-    h2 = e2.stress["lubrication"][1] + e2.stress["solvent"][1]
+    e1 = simulator(m1, "qdldl").evaluate(s1)
+    e2 = simulator(m2, "qdldl").evaluate(s2)
+    h1 = e1.stress.lubrication[1] + e1.stress.solvent[1]
+    h2 = e2.stress.lubrication[1] + e2.stress.solvent[1]
     assert h2 == pytest.approx(3.0 * h1, rel=1e-9)
     assert h1 > 1.0 / (6 * math.pi)  # lubrication adds to the solvent viscosity
     assert SIGMA0 == pytest.approx(1 / (6 * math.pi))
@@ -151,7 +154,7 @@ def test_implicit_springs_relax_an_overlap_monotonically():
     dt_s = 10.0 * dt_limit
     state = dataclasses.replace(explicit, dt_last=dt_s)
 
-    ev = Engine(implicit_model, "qdldl").evaluate(state)
+    ev = simulator(implicit_model, "qdldl").evaluate(state)
     u = ev.velocity.reshape(2, 3)
     v_n = u[1, 0] - u[0, 0]
     assert v_n == pytest.approx(2.0 * f / (1.0 + 2.0 * (x_c + m.kn * dt_s)), rel=1e-9)
@@ -161,7 +164,7 @@ def test_implicit_springs_relax_an_overlap_monotonically():
     assert h0 < h1 < 0.0  # relaxed, still in contact
     assert after.dt_last == pytest.approx(ev.dt_accuracy)
 
-    ev_e = Engine(m, "qdldl").evaluate(explicit)
+    ev_e = simulator(m, "qdldl").evaluate(explicit)
     v_e = ev_e.velocity.reshape(2, 3)
     assert v_e[1, 0] - v_e[0, 0] == pytest.approx(2.0 * f / (1.0 + 2.0 * x_c), rel=1e-9)
     assert ev_e.dt > dt_limit  # disp_max lets the explicit step exceed its limit ...
@@ -182,3 +185,39 @@ def test_spring_stiffness_goes_to_contacts_only():
     np.testing.assert_allclose(coef[:, 0], [1.0, *(1.0 + 10.0 * abar[1:])])
     np.testing.assert_allclose(coef[:, 1], [1.0, 1.0, 1.0 + 4.0 * abar[2], 1.0])
     np.testing.assert_array_equal(coef[:, 2:], 1.0)
+
+
+def test_simulator_parts_compose_and_evaluate_depends_on_the_state_only(dense_state):
+    """evaluate = assembly, solve, shear rate, stress parts; the simulator's cached
+    factorization leaves no trace: re-evaluating an earlier state gives the same bits."""
+    import dataclasses
+
+    from forcespace.suspension import forces
+    from forcespace.suspension.rheology import STRESS_PARTS
+    from forcespace.suspension.state import rebuild
+
+    state, m, _ = dense_state
+    sim = simulator(m, "qdldl")
+    for _ in range(30):
+        state = sim.step(state, sim.evaluate(state))
+    ev = sim.evaluate(state)
+    later = sim.step(state, ev)
+    sim.evaluate(rebuild(later, m))  # a new Verlet list, a new factorization
+    again = sim.evaluate(state)
+    assert np.array_equal(again.velocity, ev.velocity)
+    assert np.array_equal(again.stress.as_array(), ev.stress.as_array())
+    assert np.array_equal(again.system.matrix, ev.system.matrix)
+
+    fact = forces.Factorization.of(state, "qdldl")
+    system = forces.assemble_system(state, m, fact.pattern)
+    solution = forces.solve_system(state, system, fact.solver)
+    split = forces.split_stress(state, system, solution)
+    rate = forces.shear_rate(split, m)
+    assert rate == ev.shear_rate
+    assert np.array_equal(split.unit_rate, ev.stress_unit_rate)
+    assert float(ev.stress.total[1]) == pytest.approx(m.sigma_code, rel=1e-12)
+    assert ev.stress.as_array().shape == (len(STRESS_PARTS), 3)
+    assert STRESS_PARTS == ("contact", "repulsion", "lubrication", "solvent")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        ev.stress.contact = ev.stress.repulsion  # type: ignore[misc]
+    assert np.array_equal(later.positions, advance(state, ev, m).positions)

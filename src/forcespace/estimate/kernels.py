@@ -85,14 +85,15 @@ class _Stepper:
         from forcespace.suspension.initial import random_configuration
         from forcespace.suspension.params import SuspensionParams
         from forcespace.suspension.resistance import resolve_solver
-        from forcespace.suspension.step import Engine, Model, advance, initial_state
+        from forcespace.suspension.state import Model
+        from forcespace.suspension.step import simulator
 
-        self._advance = advance
         self.model = Model.from_params(SuspensionParams(n_particles=n, phi=0.78, sigma=10.0))
         x, radii, side = random_configuration(n, 0.78, np.random.default_rng(0))
-        self.state = initial_state(x, radii, (side, side), self.model)
         self.backend = resolve_solver(backend, n)
-        self.engine = Engine(self.model, self.backend)
+        self.sim = simulator(self.model, self.backend)
+        self.state = self.sim.init(x, radii, (side, side))
+        self.last: Any = None  # the last step's Evaluation (its R is the reference's)
         self.kernel = factor_kernel(self.backend, n)
         self._solver: Any = None
         self._pattern: Any = None
@@ -103,7 +104,8 @@ class _Stepper:
         times = []
         for _ in range(count):
             start = _package._clock()
-            self.state = self._advance(self.state, self.engine.evaluate(self.state), self.model)
+            self.last = self.sim.evaluate(self.state)
+            self.state = self.sim.step(self.state, self.last)
             times.append(_package._clock() - start)
         return float(np.median(times))
 
@@ -126,7 +128,7 @@ class _Stepper:
         from forcespace.suspension.resistance import CholeskySolver
 
         backend = self.backend if backend is None else backend
-        pattern, data = self.engine.pattern, self.engine.last_data
+        pattern, data = self.last.system.pattern, self.last.system.matrix
         rhs = np.ones((3 * pattern.n, 2))
         if pattern is not self._pattern or self._solver.backend != backend:
             self._solver = CholeskySolver(pattern, backend)

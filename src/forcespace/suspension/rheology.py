@@ -14,12 +14,13 @@ import numpy as np
 
 from forcespace.geometry.lees_edwards import sheared_box_cell, wrap_positions_velocities
 from forcespace.results import Provenance, Result
+from forcespace.suspension.forces import Evaluation, StressParts
 from forcespace.suspension.snapshot import Snapshot
-from forcespace.suspension.step import Evaluation, State
+from forcespace.suspension.state import State
 from forcespace.units import SIGMA0
 
 #: Stress parts, in the order of the (T, 4, 3) ``sigma_parts`` array.
-STRESS_PARTS = ("contact", "repulsion", "lubrication", "solvent")
+STRESS_PARTS = tuple(f.name for f in dataclasses.fields(StressParts))
 
 #: Scalar columns of a rheology row, in order.
 COLUMNS = (
@@ -104,8 +105,8 @@ class Rheology(Result):
 
 def rheology_row(state: State, ev: Evaluation, target_code: float) -> tuple[list, np.ndarray]:
     """One row (scalars in COLUMNS order, stress parts (4, 3) [sigma0]) of an evaluated state."""
-    parts = np.array([ev.stress[p] for p in STRESS_PARTS]) / SIGMA0
-    total_xy = float(sum(ev.stress[p][1] for p in STRESS_PARTS))
+    parts = ev.stress.as_array() / SIGMA0
+    total_xy = float(ev.stress.total[1])
     err = abs(total_xy - target_code) / target_code if math.isfinite(target_code) else math.nan
     cs = ev.contact_state
     row = [

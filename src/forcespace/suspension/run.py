@@ -38,6 +38,7 @@ from forcespace.errors import DataFormatError
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
 from forcespace.suspension.faults import OVERLAP_ERROR_FACTOR, FlowWatch, check_overlap
+from forcespace.suspension.forces import Evaluation
 from forcespace.suspension.initial import random_configuration
 from forcespace.suspension.params import SuspensionParams
 from forcespace.suspension.resistance import resolve_solver
@@ -48,7 +49,8 @@ from forcespace.suspension.rheology import (
     rheology_row,
 )
 from forcespace.suspension.snapshot import Snapshot
-from forcespace.suspension.step import Engine, Model, State, initial_state, step_forward
+from forcespace.suspension.state import Model, State
+from forcespace.suspension.step import Simulator, simulator
 
 __all__ = ["Trajectory", "simulate"]
 
@@ -109,81 +111,119 @@ def simulate(
     """
     model = Model.from_params(params)
     solver = resolve_solver(params.solver, params.n_particles)
+    sim = simulator(model, solver, params.integrator)
     rng = np.random.default_rng(params.seed)
     ck = Path(checkpoint) if checkpoint is not None else None
-    if ck is not None and ck.exists():
-        state, rows, parts, snaps, rng_state, max_ov = _load_checkpoint(ck, params)
-        rng.bit_generator.state = rng_state
-    else:
-        x, radii, side = random_configuration(params.n_particles, params.phi, rng)
-        state = initial_state(x, radii, (side, side), model)
-        rows, parts, snaps, max_ov = [], [], [], 0.0
-    engine = Engine(model, solver)
-    target = model.sigma_code
+    state, acc = _start(params, sim, rng, ck)
     total = params.total_strain
-    n_snap = params.n_snapshots
     next_ck = (math.floor(state.strain / params.checkpoint_interval) + 1) * (
         params.checkpoint_interval
     )
-    warned = False
     watch: FlowWatch | None = None
     while True:
-        snap_due = len(snaps) < n_snap and state.strain >= (
-            params.equilibration_strain + len(snaps) * params.snapshot_strain_interval
+        snap_due = len(acc.snaps) < params.n_snapshots and state.strain >= (
+            params.equilibration_strain + len(acc.snaps) * params.snapshot_strain_interval
         )
         record = state.step % params.record_interval == 0
-        ev = engine.evaluate(state, check_residual=record)
-        max_ov = max(max_ov, ev.max_overlap)
-        check_overlap(
-            ev.max_overlap, params.max_overlap, model.kn, state.strain, overlap_error_factor
-        )
+        ev = sim.evaluate(state, check_residual=record)
+        acc.check_overlap(state, ev, params, model.kn, overlap_error_factor)
         if watch is None and params.stress_controlled:
             watch = FlowWatch.start(
                 state.strain, state.time, state.step, ev.shear_rate, **(jam_limits or {})
             )
-        if max_ov > params.max_overlap and not warned:
-            warnings.warn(
-                f"largest overlap {max_ov:.4f} a exceeds max_overlap={params.max_overlap}: "
-                "increase kn",
-                RuntimeWarning,
-                stacklevel=2,
-            )
-            warned = True
         if record:
-            row, part = rheology_row(state, ev, target)
-            rows.append(row)
-            parts.append(part)
-            eta = (part[:, 1].sum()) / ev.shear_rate if ev.shear_rate != 0 else math.inf
-            report(
-                progress,
-                round(1000 * min(state.strain, total)),
-                round(1000 * total),
-                f"strain {state.strain:.3f}/{total:.3f}, rate {ev.shear_rate:.4g}, eta_r {eta:.4g}",
-            )
+            acc.record(state, ev, model.sigma_code, progress, total)
         if snap_due:
-            snap = make_snapshot(state, ev, params.sigma if params.stress_controlled else None)
-            if ck is not None:
-                snap.save(_snapshot_path(ck, len(snaps)))
-            snaps.append(snap)
-        if len(snaps) >= n_snap and state.strain >= total:
+            acc.snapshot(state, ev, params, ck)
+        if len(acc.snaps) >= params.n_snapshots and state.strain >= total:
             break
-        state = step_forward(state, ev, engine, params.integrator)
+        state = sim.step(state, ev)
         if watch is not None:
             watch = watch.update(state.strain, state.time, state.step)
         if ck is not None and state.strain >= next_ck:
-            _save_checkpoint(ck, params, state, rows, parts, len(snaps), rng, max_ov)
+            _save_checkpoint(ck, params, state, acc, rng)
             next_ck += params.checkpoint_interval
     prov = Provenance.make("suspension", params, seed=params.seed)
     return Trajectory(
         params=params,
-        snapshots=tuple(snaps),
-        rheology=rheology_from_rows(rows, parts, prov),
+        snapshots=tuple(acc.snaps),
+        rheology=rheology_from_rows(acc.rows, acc.parts, prov),
         kn=model.kn,
-        max_overlap=float(max_ov),
-        overlap_ok=bool(max_ov <= params.max_overlap),
+        max_overlap=float(acc.max_overlap),
+        overlap_ok=bool(acc.max_overlap <= params.max_overlap),
         solver=solver,
         provenance=prov,
     )
+
+
+@dataclasses.dataclass
+class _Accumulated:
+    """What a run has gathered so far: rheology rows and stress parts, snapshots, the
+    largest overlap (all checkpointed), and whether the overlap warning was given (not
+    checkpointed: a resumed run warns again)."""
+
+    rows: list
+    parts: list
+    snaps: list
+    max_overlap: float = 0.0
+    warned: bool = False
+
+    def check_overlap(
+        self, state: State, ev: Evaluation, params: SuspensionParams, kn: float, factor: float
+    ) -> None:
+        """Keep the largest overlap; end the run past ``factor`` x ``params.max_overlap``
+        (:func:`~forcespace.suspension.faults.check_overlap`), warn once above it."""
+        self.max_overlap = max(self.max_overlap, ev.max_overlap)
+        check_overlap(ev.max_overlap, params.max_overlap, kn, state.strain, factor)
+        if self.max_overlap > params.max_overlap and not self.warned:
+            warnings.warn(
+                f"largest overlap {self.max_overlap:.4f} a exceeds "
+                f"max_overlap={params.max_overlap}: increase kn",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+            self.warned = True
+
+    def record(
+        self,
+        state: State,
+        ev: Evaluation,
+        target: float,
+        progress: ProgressCallback | None,
+        total: float,
+    ) -> None:
+        """Append the rheology row of ``ev`` and report the progress."""
+        row, part = rheology_row(state, ev, target)
+        self.rows.append(row)
+        self.parts.append(part)
+        eta = (part[:, 1].sum()) / ev.shear_rate if ev.shear_rate != 0 else math.inf
+        report(
+            progress,
+            round(1000 * min(state.strain, total)),
+            round(1000 * total),
+            f"strain {state.strain:.3f}/{total:.3f}, rate {ev.shear_rate:.4g}, eta_r {eta:.4g}",
+        )
+
+    def snapshot(
+        self, state: State, ev: Evaluation, params: SuspensionParams, ck: Path | None
+    ) -> None:
+        """Append the snapshot of ``ev`` (and write it beside the checkpoint)."""
+        snap = make_snapshot(state, ev, params.sigma if params.stress_controlled else None)
+        if ck is not None:
+            snap.save(_snapshot_path(ck, len(self.snaps)))
+        self.snaps.append(snap)
+
+
+def _start(
+    params: SuspensionParams, sim: Simulator, rng: np.random.Generator, ck: Path | None
+) -> tuple[State, _Accumulated]:
+    """The checkpoint's state and accumulations (and RNG state), or a random start."""
+    if ck is not None and ck.exists():
+        state, rows, parts, snaps, rng_state, max_ov = _load_checkpoint(ck, params)
+        rng.bit_generator.state = rng_state
+        return state, _Accumulated(rows, parts, snaps, max_ov)
+    x, radii, side = random_configuration(params.n_particles, params.phi, rng)
+    return sim.init(x, radii, (side, side)), _Accumulated([], [], [])
 
 
 def _snapshot_path(ck: Path, index: int) -> Path:
@@ -194,21 +234,18 @@ def _save_checkpoint(
     ck: Path,
     params: SuspensionParams,
     state: State,
-    rows: list,
-    parts: list,
-    n_snaps: int,
+    acc: _Accumulated,
     rng: np.random.Generator,
-    max_ov: float,
 ) -> None:
     """Write the complete state atomically (temporary file, then os.replace)."""
     ck.parent.mkdir(parents=True, exist_ok=True)
     payload = {f"state_{k}": getattr(state, k) for k in _STATE_ARRAYS}
     payload.update({f"state_{k}": np.array(getattr(state, k)) for k in _STATE_SCALARS})
     payload["state_box"] = np.array(state.box)
-    payload["rows"] = np.array(rows, dtype=np.float64)
-    payload["parts"] = np.array(parts, dtype=np.float64)
-    payload["n_snapshots"] = np.array(n_snaps)
-    payload["max_overlap"] = np.array(max_ov)
+    payload["rows"] = np.array(acc.rows, dtype=np.float64)
+    payload["parts"] = np.array(acc.parts, dtype=np.float64)
+    payload["n_snapshots"] = np.array(len(acc.snaps))
+    payload["max_overlap"] = np.array(acc.max_overlap)
     payload["params"] = np.array(params.canonical_json())
     payload["rng_state"] = np.array(json.dumps(rng.bit_generator.state))
     fd, tmp = tempfile.mkstemp(prefix=f".{ck.name}.", suffix=".tmp", dir=ck.parent)
