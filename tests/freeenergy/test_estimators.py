@@ -191,3 +191,31 @@ def test_workers_do_not_change_the_result() -> None:
     two = free_energy(v, params, n_workers=2)
     np.testing.assert_array_equal(one.paper.epsilon, two.paper.epsilon)
     np.testing.assert_array_equal(one.mechanical.du_dmu, two.mechanical.du_dmu)
+
+
+def test_a_calibration_that_misses_its_target_is_flagged(ideal_curve: FreeEnergyCurve) -> None:
+    """calibrate_grid checks that the calibrated mu* at the calibration point is its
+    target: the f_p* solving f'(target) = 0 need not make the target the minimum. Here
+    the paper route's epsilon is tilted (its slope at 0.33 is not the samples'), so the
+    f_p* read from it puts the reweighted minimum elsewhere, and every point is flagged;
+    the mechanical route hits 0.33 and is not."""
+    import dataclasses
+
+    from forcespace.freeenergy.calibrate import CalibrationParams, calibrate_grid
+    from forcespace.suspension.summary import SimulatedRheology
+
+    numbers = {
+        f.name: 1.0
+        for f in dataclasses.fields(SimulatedRheology)
+        if f.type in ("float", float) and f.name not in ("phi", "sigma", "mu")
+    }
+    sim = SimulatedRheology(phi=0.78, sigma=100.0, mu=0.33, **numbers)
+    tilted = dataclasses.replace(
+        ideal_curve,
+        paper_epsilon_phys=ideal_curve.paper_epsilon_phys + 400.0 * ideal_curve.mu,
+    )
+    cal = calibrate_grid([ideal_curve] * 2, [sim, sim], CalibrationParams(), [tilted] * 2)
+    assert cal.mu_star[0] == pytest.approx(0.33, abs=1e-8)
+    assert "calibration missed" not in cal.mu_star_flag[0]
+    assert abs(cal.paper_mu_star[0] - 0.33) > 0.005
+    assert all("calibration missed: mu* = " in f for f in cal.paper_mu_star_flag)

@@ -8,6 +8,13 @@ is repeated. Mode ``"fixed"`` takes ``f_p_star`` as given (the paper's 6.5e-4).
 
 The corrected route (stage ``freeenergy``) and, when it ran, the paper's literal route
 (stage ``paper_route``) are calibrated the same way, each with its own estimator.
+
+The f_p* that makes f'(mu_target) = 0 makes mu_target a stationary point of f, not
+necessarily its minimum: where f has another, deeper minimum (or mu_target is a
+maximum), the calibrated mu* at the calibration point is not the target. That is
+checked after reweighting (:func:`calibration_missed`), and every point of that route is
+flagged, since all of them share the f_p* (the paper's route on the workstation study:
+0.411 at (0.78, 100) against a target of 0.348).
 """
 
 from __future__ import annotations
@@ -26,7 +33,18 @@ from forcespace.params import Params, require_choice, require_range
 from forcespace.results import Provenance, Result
 from forcespace.suspension.summary import SimulatedRheology
 
-__all__ = ["Calibration", "CalibrationParams", "calibrate_grid", "calibration_index"]
+__all__ = [
+    "CALIBRATION_TOLERANCE",
+    "Calibration",
+    "CalibrationParams",
+    "calibrate_grid",
+    "calibration_index",
+    "calibration_missed",
+]
+
+#: Smallest |mu*(calibration point) - target| flagged as a missed calibration (it is also
+#: at least 3 standard errors of that mu*).
+CALIBRATION_TOLERANCE = 0.005
 
 
 @dataclasses.dataclass(frozen=True)
@@ -90,6 +108,35 @@ def calibration_index(phi: np.ndarray, sigma: np.ndarray, params: CalibrationPar
     return int(hits[0])
 
 
+def calibration_missed(mu_star: float, mu_star_err: float, target: float) -> str:
+    """Why a calibration missed its target ("" when it did not).
+
+    ``mu_star`` (with its error) is the calibrated curve's minimum at the calibration
+    point, ``target`` the simulated mu there (NaN for mode "fixed": nothing to miss).
+
+    >>> calibration_missed(0.3485, 1e-4, 0.3485)
+    ''
+    >>> calibration_missed(0.4112, math.nan, 0.3485)[:60]
+    'calibration missed: mu* = 0.411 at the calibration point, wh'
+    """
+    if not math.isfinite(target):
+        return ""
+    tolerance = max(CALIBRATION_TOLERANCE, 3 * mu_star_err if math.isfinite(mu_star_err) else 0)
+    if math.isfinite(mu_star) and abs(mu_star - target) <= tolerance:
+        return ""
+    return (
+        f"calibration missed: mu* = {mu_star:.3g} at the calibration point, where the "
+        f"target is {target:.3g} (its f_p* makes the target a stationary point of f, "
+        "not its minimum)"
+    )
+
+
+def _flags(curves: Sequence[FreeEnergyCurve], k: int, target: float) -> tuple[str, ...]:
+    """Each curve's own flag, with the calibration's (:func:`calibration_missed`) added."""
+    missed = calibration_missed(curves[k].mu_star, curves[k].mu_star_err, target) if k >= 0 else ""
+    return tuple("; ".join(f for f in (c.mu_star_flag, missed) if f) for c in curves)
+
+
 def _calibrated(
     curves: Sequence[FreeEnergyCurve],
     sims: Sequence[SimulatedRheology],
@@ -126,7 +173,7 @@ def calibrate_grid(
     paper: dict[str, Any] = {}
     if paper_curves is not None:
         try:
-            fp, _, _, _, paper_at = _calibrated(paper_curves, sims, params, "paper")
+            fp, _, kp, target_p, paper_at = _calibrated(paper_curves, sims, params, "paper")
         except ForcespaceError as exc:  # the literal route may not reach the target mu
             fp, paper_at = math.nan, []
             paper["paper_mu_star_flag"] = (f"calibration failed: {exc}",) * len(sims)
@@ -135,7 +182,7 @@ def calibrate_grid(
                 paper_f_p_star=float(fp),
                 paper_mu_star=np.array([c.mu_star for c in paper_at]),
                 paper_mu_star_err=np.array([c.mu_star_err for c in paper_at]),
-                paper_mu_star_flag=tuple(c.mu_star_flag for c in paper_at),
+                paper_mu_star_flag=_flags(paper_at, kp, target_p),
             )
     return Calibration(
         mode=params.mode, f_p_star=float(f), f_p_star_err=float(f_err),
@@ -145,7 +192,7 @@ def calibrate_grid(
         mu_star=np.array([c.mu_star for c in at_f]),
         mu_star_err=np.array([c.mu_star_err for c in at_f]),
         method=at_f[0].method,
-        mu_star_flag=tuple(c.mu_star_flag for c in at_f),
+        mu_star_flag=_flags(at_f, k, target),
         provenance=Provenance.make("calibrate", params),
         **paper,
     )  # fmt: skip
