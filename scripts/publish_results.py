@@ -9,8 +9,9 @@ Writes into DEST (e.g. ``docs/results/workstation``):
   ``forcespace report ROOT --points representative``), re-encoded with a 256-colour
   palette (lossless for these line and map figures to the eye, about half the bytes;
   ``--no-quantize`` copies them as they are);
-- ``timings.csv``, one row per finished task (stage, point, replica, wall and CPU
-  seconds, start, host), and ``timings_by_stage.csv``, their sums per stage;
+- ``timings.csv``, one row per finished task of the study's current plan (stage,
+  point, replica, wall and CPU seconds, start, host; records of stale keys left out),
+  and ``timings_by_stage.csv``, their sums per stage;
 - ``failures.json``, the failure records the run left (a point that shear-jammed);
 - ``provenance.json``: the commit that produced the results, the commands, the
   forcespace version and the first and last task times.
@@ -26,13 +27,14 @@ import json
 import platform
 import shutil
 import tomllib
-from collections import defaultdict
 from pathlib import Path
 
 from PIL import Image
 
 import forcespace
+from forcespace.report.load import open_study
 from forcespace.study.runner import task_failures, task_timings
+from forcespace.study.status import stage_totals
 
 TIMING_FIELDS = ("stage", "point", "replica", "wall_s", "cpu_s", "started", "host", "key")
 
@@ -53,21 +55,19 @@ def _copy_figures(source: Path, dest: Path, quantize: bool) -> int:
 
 
 def _write_timings(root: Path, dest: Path) -> list[dict[str, object]]:
-    rows = sorted(task_timings(root), key=lambda r: (str(r.get("started")), str(r["stage"])))
+    planned = {task.key for task in open_study(root).tasks}  # not stale keys' records
+    rows = sorted(
+        (r for r in task_timings(root) if r.get("key") in planned),
+        key=lambda r: (str(r.get("started")), str(r["stage"])),
+    )
     with (dest / "timings.csv").open("w", newline="") as out:
         writer = csv.DictWriter(out, fieldnames=TIMING_FIELDS, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
-    totals: dict[str, list[float]] = defaultdict(lambda: [0, 0.0, 0.0])
-    for row in rows:
-        total = totals[str(row["stage"])]
-        total[0] += 1
-        total[1] += float(row["wall_s"])
-        total[2] += float(row["cpu_s"])
     with (dest / "timings_by_stage.csv").open("w", newline="") as out:
         writer = csv.writer(out)
         writer.writerow(("stage", "tasks", "wall_s", "cpu_s"))
-        for stage, (n, wall, cpu) in totals.items():
+        for stage, (n, wall, cpu) in stage_totals(rows).items():
             writer.writerow((stage, n, round(wall, 1), round(cpu, 1)))
     return rows
 

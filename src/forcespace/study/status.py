@@ -25,7 +25,29 @@ from collections.abc import Callable, Sequence
 
 from forcespace.study.runner import Task
 
-__all__ = ["status_table", "timing_lines"]
+__all__ = ["stage_totals", "status_table", "timing_lines"]
+
+
+def stage_totals(
+    timings: Sequence[dict], keys: set[str] | None = None
+) -> dict[str, tuple[int, float, float]]:
+    """Stage -> (tasks, wall seconds, CPU seconds) summed over the runner's timing records.
+
+    ``keys`` restricts the sums to these tasks (the study's current plan).
+
+    >>> stage_totals([{"stage": "tile", "key": "a", "wall_s": 2.0, "cpu_s": 1.5},
+    ...               {"stage": "tile", "key": "b", "wall_s": 3.0}], keys={"a", "b"})
+    {'tile': (2, 5.0, 1.5)}
+    """
+    totals: dict[str, tuple[int, float, float]] = {}
+    for t in timings:
+        if keys is not None and t.get("key") not in keys:
+            continue
+        n, wall, cpu = totals.get(str(t.get("stage")), (0, 0.0, 0.0))
+        totals[str(t.get("stage"))] = (
+            n + 1, wall + float(t.get("wall_s", 0.0)), cpu + float(t.get("cpu_s", 0.0))
+        )  # fmt: skip
+    return totals
 
 
 def timing_lines(timings: Sequence[dict], keys: set[str] | None = None) -> list[str]:
@@ -38,11 +60,7 @@ def timing_lines(timings: Sequence[dict], keys: set[str] | None = None) -> list[
     ...                     {"stage": "tile", "key": "c", "wall_s": 12.0}])[0])
     task time: simulate 2 h (2 tasks), tile 12 s (1 task); total 2 core-hours
     """
-    per_stage: dict[str, list[float]] = {}
-    for t in timings:
-        if keys is not None and t.get("key") not in keys:
-            continue
-        per_stage.setdefault(str(t.get("stage")), []).append(float(t.get("wall_s", 0.0)))
+    per_stage = stage_totals(timings, keys)
     if not per_stage:
         return []
 
@@ -54,10 +72,10 @@ def timing_lines(timings: Sequence[dict], keys: set[str] | None = None) -> list[
         return f"{seconds:.3g} s"
 
     parts = [
-        f"{stage} {span(sum(ts))} ({len(ts)} task{'s' if len(ts) > 1 else ''})"
-        for stage, ts in per_stage.items()
+        f"{stage} {span(wall)} ({n} task{'s' if n > 1 else ''})"
+        for stage, (n, wall, _) in per_stage.items()
     ]
-    total = sum(sum(ts) for ts in per_stage.values()) / 3600
+    total = sum(wall for _, wall, _ in per_stage.values()) / 3600
     return [f"task time: {', '.join(parts)}; total {total:.3g} core-hours"]
 
 
