@@ -77,6 +77,8 @@ from forcespace.errors import ParameterError
 from forcespace.montecarlo.box import box_area
 from forcespace.montecarlo.compare import comparison_bins, sampled_g2_chi2
 from forcespace.montecarlo.sample import MonteCarloParams, MonteCarloRun, monte_carlo
+from forcespace.montecarlo.updates import ibi_step, newton_step
+from forcespace.montecarlo.updates import shrunk_covariance as shrunk_covariance
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.potential.invert import PotentialParams, potential_from_v2
 from forcespace.potential.model import EffectivePotential, fermi_cutoff
@@ -370,63 +372,6 @@ def iteration_potential(
     return _tabulate(potential, target, params, start + (basis.shape.T @ lam).reshape(start.shape))
 
 
-def shrunk_covariance(x: np.ndarray) -> np.ndarray:
-    """Covariance of the rows of ``x`` (F, n), shrunk towards its diagonal.
-
-    Schaefer & Strimmer (2005), target "D": the sample correlation's off-diagonal
-    elements are multiplied by 1 - lambda*, lambda* = sum_{i!=j} Var(r_ij) /
-    sum_{i!=j} r_ij^2 (clipped to [0, 1]); the variances are kept.
-
-    >>> rng = np.random.default_rng(0)
-    >>> c = shrunk_covariance(rng.normal(size=(50, 200)))
-    >>> bool(np.abs(c - np.diag(np.diag(c))).max() < 0.1)  # 50 frames, 200 variables
-    True
-    """
-    x = np.asarray(x, dtype=float)
-    f = x.shape[0]
-    if f < 3:
-        raise ParameterError(f"a covariance needs at least 3 frames, got {f}")
-    centred = x - x.mean(axis=0)
-    sd = centred.std(axis=0, ddof=1)
-    safe = np.where(sd > 0, sd, 1.0)
-    z = centred / safe
-    r = z.T @ z / (f - 1)
-    w_mean = z.T @ z / f
-    z2 = z * z
-    var_r = f / (f - 1) ** 3 * (z2.T @ z2 - f * w_mean * w_mean)
-    off = ~np.eye(r.shape[0], dtype=bool)
-    denom = float(np.sum(r[off] ** 2))
-    lam = 1.0 if denom <= 0 else float(np.clip(np.sum(var_r[off]) / denom, 0.0, 1.0))
-    r_star = (1.0 - lam) * r
-    np.fill_diagonal(r_star, 1.0)
-    cov = r_star * np.outer(sd, sd)
-    return cov
-
-
-def newton_step(frames_t: np.ndarray, target_t: np.ndarray) -> np.ndarray:
-    """IMC: Delta lambda = C^-1 (<T> - T*) with C the shrunk Cov(T) (module docstring).
-
-    Basis functions that no frame ever sees (zero variance) are left unchanged.
-    """
-    mean = frames_t.mean(axis=0)
-    cov = shrunk_covariance(frames_t)
-    live = np.diag(cov) > 0
-    step = np.zeros_like(mean)
-    sub = cov[np.ix_(live, live)]
-    sub = sub + 1e-9 * np.mean(np.diag(sub)) * np.eye(sub.shape[0])
-    step[live] = np.linalg.solve(sub, (mean - target_t)[live])
-    return step
-
-
-def ibi_step(frames_t: np.ndarray, target_t: np.ndarray, alpha: float) -> np.ndarray:
-    """IBI in the basis: Delta lambda_b = alpha ln(<T_b>/T*_b) where both are positive."""
-    mean = frames_t.mean(axis=0)
-    ok = (mean > 0) & (target_t > 0)
-    out = np.zeros_like(mean)
-    out[ok] = alpha * np.log(mean[ok] / target_t[ok])
-    return out
-
-
 @dataclasses.dataclass(frozen=True)
 class _Sample:
     frames_t: np.ndarray  # (F, n_basis) conjugate observables per frame
@@ -487,19 +432,10 @@ def invert_potential(
     params = RefineParams() if params is None else params
     if potential.v2.size == 0:
         raise ParameterError("the inversion needs a potential made from g2 (kind 'data')")
-    mc = mc_params.replace(
-        ensemble="nvt", n_sweeps=params.n_sweeps, n_tune_sweeps=params.n_tune_sweeps,
-        record_every=params.record_every,
-        n_saved_frames=min(params.n_saved_frames, params.n_sweeps),
-        jump_fraction=params.jump_fraction,
-    )  # fmt: skip
+    mc = _inversion_mc(mc_params, params)
     bins = comparison_bins(target, params.rebin, params.r_min, params.r_max, params.min_counts)
     basis = _basis(potential, params)
-    n = mc.n_vertices
-    area = box_area(mc.mu_init, mc.sigma)
-    cell = float(potential.x_edges[1] - potential.x_edges[0]) ** 2
-    g_target = np.asarray(target.g2, dtype=float)
-    target_t = 0.5 * basis.values @ (g_target.ravel() * n * (n - 1) / area * cell)
+    target_t = _target_observables(potential, target, basis, mc)
     start = _start(potential, target, params, start_table)
     v2 = start.copy()
 
@@ -541,19 +477,62 @@ def invert_potential(
             s = accepted_s
         else:
             accepted_lam, accepted_chi2, accepted_s = lam.copy(), chi2, sample.final_s
-            if params.method == "imc":
-                delta = newton_step(sample.frames_t, target_t)
-            else:
-                delta = ibi_step(sample.frames_t, target_t, params.alpha)
-            largest = float(np.max(np.abs(delta))) if delta.size else 0.0
-            if largest > params.max_step:
-                delta = delta * (params.max_step / largest)
+            delta = _step(sample, target_t, params)
             last_step = delta
         steps.append(float(np.max(np.abs(delta))) if delta.size else 0.0)
         lam = lam + delta
         current = tabulated(start + (basis.shape.T @ lam).reshape(start.shape))
+    converged = bool(best_trusted and best_chi2 <= params.chi2_target)
+    history = _history(samples, steps, coefficients, basis, mc, params, best_k, converged)
+    return best, history
+
+
+def _inversion_mc(mc_params: MonteCarloParams, params: RefineParams) -> MonteCarloParams:
+    """The inversion's NVT runs: ``mc_params`` (N_v, sigma, box) with ``params``' sweeps."""
+    return mc_params.replace(
+        ensemble="nvt", n_sweeps=params.n_sweeps, n_tune_sweeps=params.n_tune_sweeps,
+        record_every=params.record_every,
+        n_saved_frames=min(params.n_saved_frames, params.n_sweeps),
+        jump_fraction=params.jump_fraction,
+    )  # fmt: skip
+
+
+def _target_observables(
+    potential: EffectivePotential, target: Any, basis: PolarBasis, mc: MonteCarloParams
+) -> np.ndarray:
+    """T*_b: the data's g2 as pair counts per bin (N_v (N_v - 1)/A per cell), in the basis."""
+    n = mc.n_vertices
+    area = box_area(mc.mu_init, mc.sigma)
+    cell = float(potential.x_edges[1] - potential.x_edges[0]) ** 2
+    g_target = np.asarray(target.g2, dtype=float)
+    return 0.5 * basis.values @ (g_target.ravel() * n * (n - 1) / area * cell)
+
+
+def _step(sample: _Sample, target_t: np.ndarray, params: RefineParams) -> np.ndarray:
+    """The method's step (IMC Newton or IBI), scaled down to at most ``params.max_step``."""
+    if params.method == "imc":
+        delta = newton_step(sample.frames_t, target_t)
+    else:
+        delta = ibi_step(sample.frames_t, target_t, params.alpha)
+    largest = float(np.max(np.abs(delta))) if delta.size else 0.0
+    if largest > params.max_step:
+        delta = delta * (params.max_step / largest)
+    return delta
+
+
+def _history(
+    samples: list[_Sample],
+    steps: list[float],
+    coefficients: list[np.ndarray],
+    basis: PolarBasis,
+    mc: MonteCarloParams,
+    params: RefineParams,
+    best_k: int,
+    converged: bool,
+) -> InversionHistory:
+    """The :class:`InversionHistory` of the iterations' samples (g2 of sample ``best_k``)."""
     chosen = samples[best_k].chi2
-    history = InversionHistory(
+    return InversionHistory(
         method=params.method,
         chi2=np.array([x.chi2.chi2_per_dof for x in samples]),
         transposed_chi2=np.array([x.chi2.transposed for x in samples]),
@@ -566,17 +545,16 @@ def invert_potential(
         n_basis=int(basis.n_basis),
         chi2_target=float(params.chi2_target),
         best=int(best_k),
-        converged=bool(best_trusted and best_chi2 <= params.chi2_target),
+        converged=converged,
         chain_converged=np.array([x.chain_converged for x in samples]),
         energy_drift=np.array([x.energy_drift for x in samples]),
         coefficients=np.array(coefficients),
-        n_v=int(n),
+        n_v=int(mc.n_vertices),
         sigma=float(mc.sigma),
         mu=float(mc.mu_init),
         g_data=chosen.g_data,
         g_data_err=chosen.g_data_err,
         g_sampled=chosen.g_sampled,
         g_sampled_err=chosen.g_sampled_err,
-        provenance=Provenance.make("refine", params, seed=mc_params.seed),
+        provenance=Provenance.make("refine", params, seed=mc.seed),
     )
-    return best, history

@@ -38,7 +38,8 @@ it costs about half a vertex sweep at N = 300 (less at larger N). Affine box mov
 cannot decorrelate mu when the potential is stiff on the scale of the moves (hard
 disks: any compression makes an overlap); ``converged`` and ``n_eff_mu`` say so.
 
-Every run reports sampling diagnostics (METHODS.md 11.3; :mod:`forcespace.stats`):
+Every run reports sampling diagnostics (METHODS.md 11.3; :mod:`forcespace.stats`,
+:mod:`forcespace.montecarlo.diagnostics`):
 the statistical inefficiencies ``tau_energy``, ``tau_mu`` (g = 1 + 2 sum C(t), in
 recorded samples), ``n_eff_* = n / g``, the detected ``equilibration_start`` of the
 energy, drift z-scores (mean of the last third minus the first, over the standard
@@ -70,6 +71,12 @@ from forcespace.montecarlo.cells import (
     pair_energy_sum,
     regrow,
 )
+
+# the diagnostics' functions stay importable from here (forcespace.freeenergy.npt, ...)
+from forcespace.montecarlo.diagnostics import drift_z as drift_z
+from forcespace.montecarlo.diagnostics import inefficiency as inefficiency
+from forcespace.montecarlo.diagnostics import mean_energy_z as mean_energy_z
+from forcespace.montecarlo.diagnostics import sampling_diagnostics
 from forcespace.montecarlo.energy import grid_sums, pair_factor
 from forcespace.montecarlo.moves import (
     OVERFLOW,
@@ -82,7 +89,6 @@ from forcespace.params import Params, require_choice, require_positive, require_
 from forcespace.potential.model import EffectivePotential
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
-from forcespace.stats.equilibration import detect_equilibration, statistical_inefficiency
 
 BOX_VARIABLES = ("mu", "log_area")
 
@@ -226,98 +232,6 @@ class MonteCarloRun(Result):
     def frames(self) -> list[HeightFrame]:
         """The saved configurations as height frames (for the stage-3 g2 code)."""
         return [HeightFrame(h, m) for h, m in zip(self.heights, self.lattices)]
-
-
-def inefficiency(x: np.ndarray, stuck_if_constant: bool = False) -> float:
-    """Statistical inefficiency g of a recorded series (NaN if too short or not finite).
-
-    A constant series has g = 1 (its mean is exact), or g = n with
-    ``stuck_if_constant`` (a box parameter that never moved carries no information).
-
-    >>> inefficiency(np.zeros(10)), inefficiency(np.zeros(10), stuck_if_constant=True)
-    (1.0, 10.0)
-    """
-    x = np.asarray(x, dtype=float)
-    if x.size < 2 or not np.all(np.isfinite(x)):
-        return math.nan
-    if stuck_if_constant and float(np.ptp(x)) == 0.0:
-        return float(x.size)
-    return statistical_inefficiency(x)
-
-
-def drift_z(x: np.ndarray) -> float:
-    """(mean of the last third - mean of the first third) / its standard error.
-
-    Each third's error is sqrt(g var / n) with its own statistical inefficiency g;
-    0 for a constant series, NaN if a third has fewer than 2 samples or x is not
-    finite.
-
-    >>> x = np.random.default_rng(0).normal(size=300)
-    >>> abs(drift_z(x)) < 3, drift_z(x + np.linspace(0, 2, 300)) > 4, drift_z(np.ones(30))
-    (True, True, 0.0)
-    """
-    x = np.asarray(x, dtype=float)
-    m = x.size // 3
-    if m < 2 or not np.all(np.isfinite(x)):
-        return math.nan
-    first, last = x[:m], x[-m:]
-    var = sum(statistical_inefficiency(p) * float(p.var(ddof=1)) / m for p in (first, last))
-    diff = float(last.mean() - first.mean())
-    if var <= 0.0:
-        return 0.0 if diff == 0.0 else math.copysign(math.inf, diff)
-    return diff / math.sqrt(var)
-
-
-def mean_energy_z(a: np.ndarray, b: np.ndarray) -> float:
-    """z of the difference of two chains' mean energies, errors from their own tau.
-
-    Each chain's standard error is sqrt(g Var/n) with g its statistical inefficiency
-    (forcespace.stats); NaN when either error is undefined.
-
-    >>> rng = np.random.default_rng(0)
-    >>> abs(mean_energy_z(rng.normal(size=500), rng.normal(size=500))) < 3
-    True
-    """
-    errs = []
-    for x in (a, b):
-        x = np.asarray(x, dtype=float)
-        g = inefficiency(x)
-        if x.size < 2 or not math.isfinite(g):
-            return math.nan
-        errs.append(float(np.var(x, ddof=1)) * g / x.size)
-    total = math.sqrt(errs[0] + errs[1])
-    diff = float(np.mean(a) - np.mean(b))
-    if total == 0.0:
-        return 0.0 if diff == 0.0 else math.copysign(math.inf, diff)
-    return diff / total
-
-
-def sampling_diagnostics(
-    energy: np.ndarray, mu: np.ndarray, npt: bool, min_n_eff: float, max_drift: float
-) -> dict[str, float | int | bool]:
-    """The diagnostic fields of :class:`MonteCarloRun` for recorded ``energy`` and ``mu``."""
-    n = int(np.asarray(energy).size)
-    g_e = inefficiency(energy)
-    g_mu = inefficiency(mu, stuck_if_constant=True) if npt else math.nan
-    start = -1
-    if math.isfinite(g_e):
-        start = int(detect_equilibration(energy)[0])
-    e_drift = drift_z(energy)
-    mu_drift = drift_z(mu) if npt else math.nan
-    n_eff_e, n_eff_mu = n / g_e, n / g_mu
-    ok = n_eff_e >= min_n_eff and abs(e_drift) <= max_drift
-    if npt:
-        ok = ok and n_eff_mu >= min_n_eff and abs(mu_drift) <= max_drift
-    return {
-        "tau_energy": g_e,
-        "tau_mu": g_mu,
-        "n_eff_energy": n_eff_e,
-        "n_eff_mu": n_eff_mu,
-        "equilibration_start": start,
-        "energy_drift": e_drift,
-        "mu_drift": mu_drift,
-        "converged": bool(ok),
-    }
 
 
 @dataclasses.dataclass
@@ -510,6 +424,40 @@ def monte_carlo(
     params = MonteCarloParams() if params is None else params
     rng = np.random.default_rng(params.seed)
     n = params.n_vertices
+    state, factor = _initial_state(potential, params, rng, initial_s)
+    npt = params.ensemble == "npt"
+    step = params.vertex_step
+    width = params.mu_step / _mu_per_box_unit(params.mu_init, params.box_variable)
+    width_max = 0.5 / _mu_per_box_unit(0.5, params.box_variable)  # 0.5 in mu, 2.7 in ln A
+    total = params.n_tune_sweeps + params.n_sweeps
+    recorder = _Recorder(params)
+    counts = _Counts()
+    for sweep in range(1, total + 1):
+        tuning = sweep <= params.n_tune_sweeps
+        step_max = 0.5 * min(_plane_distances(state.grid))
+        accepted = _sweep(state, potential, params, rng, min(step, step_max), factor)
+        if tuning:
+            step = tuned_step(step, accepted / n, params.target_acceptance, 1e-5, step_max)
+        else:
+            counts.vertex += accepted
+        if npt and sweep % params.box_move_every == 0:
+            width = _box_moves(
+                state, potential, params, rng, width, width_max, factor, tuning, counts
+            )
+        if tuning:
+            continue
+        recorder.production_sweep(
+            state, potential, params, factor, sweep - params.n_tune_sweeps, progress
+        )
+    return _run_result(params, state, recorder, counts, step, width, initial_s is None, total)
+
+
+def _initial_state(
+    potential: EffectivePotential, params: MonteCarloParams, rng: np.random.Generator,
+    initial_s: np.ndarray | None,
+) -> tuple[_State, float]:  # fmt: skip
+    """The chain's first state (at ``mu_init``, from ``initial_s`` or uniform random) and c."""
+    n = params.n_vertices
     if initial_s is None:
         s0 = rng.random((n, 2))
     else:
@@ -521,81 +469,106 @@ def monte_carlo(
     grid = build_grid(
         s0, tiling_box(params.mu_init, params.sigma), potential.cutoff, params.cells_per_cutoff
     )
-    state = _State(grid, params.mu_init, factor * grid_sums(grid, potential)[0])
-    npt = params.ensemble == "npt"
-    step = params.vertex_step
-    width = params.mu_step / _mu_per_box_unit(params.mu_init, params.box_variable)
-    width_max = 0.5 / _mu_per_box_unit(0.5, params.box_variable)  # 0.5 in mu, 2.7 in ln A
-    total = params.n_tune_sweeps + params.n_sweeps
-    n_rec = params.n_sweeps // params.record_every
-    rec = {k: np.zeros(n_rec) for k in ("mu", "area", "energy", "du_dmu")}
-    rec_sweep = np.zeros(n_rec, dtype=np.int64)
-    n_save = min(params.n_saved_frames, params.n_sweeps)
-    save_at = set((np.arange(1, n_save + 1) * params.n_sweeps) // max(n_save, 1))
-    saved_h, saved_m, saved_sweeps = [], [], []
-    acc_v = acc_b = tries_b = 0
-    window_acc = window_tries = 0
-    k_rec = 0
-    for sweep in range(1, total + 1):
-        tuning = sweep <= params.n_tune_sweeps
-        step_max = 0.5 * min(_plane_distances(state.grid))
-        accepted = _sweep(state, potential, params, rng, min(step, step_max), factor)
-        if tuning:
-            step = tuned_step(step, accepted / n, params.target_acceptance, 1e-5, step_max)
-        else:
-            acc_v += accepted
-        if npt and sweep % params.box_move_every == 0:
-            for _ in range(params.box_moves_per_sweep):
-                finite = math.isfinite(state.energy)
-                ok = _box_move(state, potential, params, rng, width, factor)
-                if not tuning:
-                    acc_b += ok
-                    tries_b += 1
-                elif finite:  # a move from an infinite energy says nothing about the width
-                    window_acc += ok
-                    window_tries += 1
-                    if window_tries >= params.box_tune_window:
-                        rate = window_acc / window_tries
-                        width = tuned_step(width, rate, params.target_acceptance, 1e-6, width_max)
-                        window_acc = window_tries = 0
-        if tuning:
-            continue
-        prod = sweep - params.n_tune_sweeps
-        if prod % params.record_every == 0 and k_rec < n_rec:
+    return _State(grid, params.mu_init, factor * grid_sums(grid, potential)[0]), factor
+
+
+@dataclasses.dataclass
+class _Counts:
+    """Accepted moves: over production (vertex, box, box tries) and in the box-width window."""
+
+    vertex: int = 0
+    box: int = 0
+    box_tries: int = 0
+    window: int = 0
+    window_tries: int = 0
+
+
+def _box_moves(
+    state: _State, potential: EffectivePotential, params: MonteCarloParams,
+    rng: np.random.Generator, width: float, width_max: float, factor: float, tuning: bool,
+    counts: _Counts,
+) -> float:  # fmt: skip
+    """``box_moves_per_sweep`` box moves; the width, tuned once per window while ``tuning``."""
+    for _ in range(params.box_moves_per_sweep):
+        finite = math.isfinite(state.energy)
+        ok = _box_move(state, potential, params, rng, width, factor)
+        if not tuning:
+            counts.box += ok
+            counts.box_tries += 1
+        elif finite:  # a move from an infinite energy says nothing about the width
+            counts.window += ok
+            counts.window_tries += 1
+            if counts.window_tries >= params.box_tune_window:
+                rate = counts.window / counts.window_tries
+                width = tuned_step(width, rate, params.target_acceptance, 1e-6, width_max)
+                counts.window = counts.window_tries = 0
+    return width
+
+
+class _Recorder:
+    """The production record: the series every ``record_every`` sweeps, the saved frames."""
+
+    def __init__(self, params: MonteCarloParams) -> None:
+        self.n_rec = params.n_sweeps // params.record_every
+        self.rec = {k: np.zeros(self.n_rec) for k in ("mu", "area", "energy", "du_dmu")}
+        self.sweep = np.zeros(self.n_rec, dtype=np.int64)
+        n_save = min(params.n_saved_frames, params.n_sweeps)
+        self.save_at = set((np.arange(1, n_save + 1) * params.n_sweeps) // max(n_save, 1))
+        self.heights: list[np.ndarray] = []
+        self.lattices: list[np.ndarray] = []
+        self.saved_sweeps: list[int] = []
+        self.k = 0
+
+    def production_sweep(
+        self, state: _State, potential: EffectivePotential, params: MonteCarloParams,
+        factor: float, prod: int, progress: ProgressCallback | None,
+    ) -> None:  # fmt: skip
+        """After production sweep ``prod``: record (energy recomputed afresh) and save."""
+        if prod % params.record_every == 0 and self.k < self.n_rec:
             e, w = grid_sums(state.grid, potential, box_derivative_map(state.mu))
             state.energy = factor * e
-            rec["mu"][k_rec] = state.mu
-            rec["area"][k_rec] = box_area(state.mu, params.sigma)
-            rec["energy"][k_rec] = state.energy
-            rec["du_dmu"][k_rec] = factor * w
-            rec_sweep[k_rec] = prod
-            k_rec += 1
+            self.rec["mu"][self.k] = state.mu
+            self.rec["area"][self.k] = box_area(state.mu, params.sigma)
+            self.rec["energy"][self.k] = state.energy
+            self.rec["du_dmu"][self.k] = factor * w
+            self.sweep[self.k] = prod
+            self.k += 1
             report(progress, prod, params.n_sweeps, f"mu {state.mu:.4f}, U {state.energy:.4g}")
-        if prod in save_at:
-            saved_h.append(state.grid.heights)
-            saved_m.append(tiling_box(state.mu, params.sigma))
-            saved_sweeps.append(prod)
+        if prod in self.save_at:
+            self.heights.append(state.grid.heights)
+            self.lattices.append(tiling_box(state.mu, params.sigma))
+            self.saved_sweeps.append(prod)
+
+
+def _run_result(
+    params: MonteCarloParams, state: _State, recorder: _Recorder, counts: _Counts, step: float,
+    width: float, random_start: bool, total: int,
+) -> MonteCarloRun:  # fmt: skip
+    """The :class:`MonteCarloRun` of a finished chain, with its sampling diagnostics."""
+    n = params.n_vertices
+    rec = recorder.rec
+    npt = params.ensemble == "npt"
     diagnostics = sampling_diagnostics(
         rec["energy"], rec["mu"], npt, params.min_n_eff, params.max_drift
     )
     return MonteCarloRun(
         params=params,
-        sweep=rec_sweep,
+        sweep=recorder.sweep,
         mu=rec["mu"],
         area=rec["area"],
         energy=rec["energy"],
         du_dmu=rec["du_dmu"],
-        vertex_acceptance=acc_v / (n * params.n_sweeps),
-        box_acceptance=acc_b / tries_b if tries_b else math.nan,
+        vertex_acceptance=counts.vertex / (n * params.n_sweeps),
+        box_acceptance=counts.box / counts.box_tries if counts.box_tries else math.nan,
         vertex_step=float(min(step, 0.5 * min(_plane_distances(state.grid)))),
         mu_step=float(width * _mu_per_box_unit(state.mu, params.box_variable)),
-        heights=np.array(saved_h).reshape(len(saved_h), n, 2),
-        lattices=np.array(saved_m).reshape(len(saved_m), 2, 2),
-        saved_sweeps=np.array(saved_sweeps, dtype=np.int64),
+        heights=np.array(recorder.heights).reshape(len(recorder.heights), n, 2),
+        lattices=np.array(recorder.lattices).reshape(len(recorder.lattices), 2, 2),
+        saved_sweeps=np.array(recorder.saved_sweeps, dtype=np.int64),
         final_s=state.grid.s,
         final_mu=float(state.mu),
         box_step=float(width),
-        start="random" if initial_s is None else "given",
+        start="random" if random_start else "given",
         jump_acceptance=_jump_acceptance(state.jumps_accepted, params, total),
         provenance=Provenance.make("montecarlo", params, seed=params.seed),
         **diagnostics,  # type: ignore[arg-type]
