@@ -34,9 +34,10 @@ from forcespace.errors import DataFormatError, ParameterError
 from forcespace.params import Params, require_choice, require_positive, require_range
 from forcespace.progress import ProgressCallback, report
 from forcespace.results import Provenance, Result
-from forcespace.tiling.faces import trace_faces
-from forcespace.tiling.heights import integrate_heights
+from forcespace.tiling.faces import Faces, trace_faces
+from forcespace.tiling.heights import Heights, integrate_heights
 from forcespace.tiling.network import (
+    ForceNetwork,
     SnapshotLike,
     balance_forces,
     giant_component,
@@ -167,17 +168,7 @@ def _raw_tiling(snapshot: SnapshotLike, params: TilingParams) -> ForceTiling:
     net = network_from_snapshot(snapshot, params.min_force)
     n_part = int(snapshot.n_particles)
     mean_degree = 2.0 * net.n_edges / max(n_part, 1)
-    if params.reflect_y:
-        net = reflect_network_y(net)
-    if params.planarize:
-        net, n_cross = planarize(net)
-    else:
-        n_cross = 0
-        n_found = int(find_crossings(net)[0].shape[0])
-        if n_found:
-            raise DataFormatError(
-                f"the force network has {n_found} crossing edges and planarize=False"
-            )
+    net, n_cross = _planar_network(net, params)
     net, n_drop_comp, _ = giant_component(net)
     n_drop_part = n_part - int(np.count_nonzero(net.particle >= 0))
     weights = None
@@ -195,10 +186,6 @@ def _raw_tiling(snapshot: SnapshotLike, params: TilingParams) -> ForceTiling:
     gamma_x = g1.copy()
     gamma_y = g2 - (delta / lx) * g1
     sig_t = net.virial(f_t)
-    expect = np.column_stack([sig_t.T @ _rotate(cell.a1), sig_t.T @ _rotate(cell.a2)])
-    scale_g = max(float(np.max(np.abs(hts.periods))), 1e-300)
-    f_max = max(float(np.max(np.abs(net.force))), 1e-300)
-    ft_max = max(float(np.max(np.abs(f_t))), 1e-300)
     lattice = hts.periods.copy()
     flipped = bool(np.linalg.det(lattice) < 0)
     if flipped:
@@ -206,24 +193,10 @@ def _raw_tiling(snapshot: SnapshotLike, params: TilingParams) -> ForceTiling:
     sigma_yy = float(gamma_y[1])
     pressure = float(gamma_y[0] - gamma_x[1])
     area = abs(float(gamma_x[0] * gamma_y[1] - gamma_x[1] * gamma_y[0]))
-    big = sig_t * cell.area
     imposed = float(snapshot.sigma)
     sxy = stress_to_code(imposed) if math.isfinite(imposed) else math.nan
 
-    h_force = np.empty((2 * net.n_edges, 2))
-    h_force[0::2], h_force[1::2] = f_t, -f_t
-    ring = faces.ring
-    off = faces.ring_offsets
-    tile_faces = faces.face[ring]
-    steps = h_force[ring]
-    cums = np.cumsum(steps, axis=0)
-    node_of = np.repeat(np.arange(net.n_nodes), np.diff(off))
-    first = off[:-1][node_of]
-    base = hts.heights[tile_faces[first]] - cums[first]
-    tile_vertices = base + cums
-
-    rms_f = math.sqrt(float(np.mean(np.sum(net.force**2, axis=1))))
-    rms_d = math.sqrt(float(np.mean(np.sum((f_t - net.force) ** 2, axis=1))))
+    tile_faces, tile_vertices = _tiles(net, faces, hts, f_t)
     return ForceTiling(
         heights=hts.heights,
         lattice=lattice,
@@ -251,25 +224,75 @@ def _raw_tiling(snapshot: SnapshotLike, params: TilingParams) -> ForceTiling:
         n_dropped_components=n_drop_comp,
         n_dropped_particles=n_drop_part,
         mean_degree=mean_degree,
-        drag_correction=rms_d / rms_f if rms_f > 0 else 0.0,
-        torque_asymmetry=float((big[0, 1] - big[1, 0]) / abs(big[0, 1]))
-        if big[0, 1] != 0
-        else math.nan,
-        balance_error=float(np.max(np.abs(net.net_force(f_t)))) / f_max,
-        closure_error=hts.closure_error / ft_max,
-        period_error=float(np.max(np.abs(hts.periods - expect))) / scale_g,
         node_positions=net.positions,
         node_particle=net.particle,
         edge_tail=net.tail,
         edge_head=net.head,
         edge_shift=net.shift,
         edge_force=f_t,
-        tile_offsets=off,
+        tile_offsets=faces.ring_offsets,
         tile_faces=tile_faces,
         tile_vertices=tile_vertices,
         params=params,
         provenance=Provenance.make("tiling", params),
+        **_quality_fields(net, hts, f_t, sig_t),
     )
+
+
+def _planar_network(net: ForceNetwork, params: TilingParams) -> tuple[ForceNetwork, int]:
+    """The network reflected if asked, planarized (or checked planar); and its crossings."""
+    if params.reflect_y:
+        net = reflect_network_y(net)
+    if params.planarize:
+        net, n_cross = planarize(net)
+    else:
+        n_cross = 0
+        n_found = int(find_crossings(net)[0].shape[0])
+        if n_found:
+            raise DataFormatError(
+                f"the force network has {n_found} crossing edges and planarize=False"
+            )
+    return net, n_cross
+
+
+def _tiles(
+    net: ForceNetwork, faces: Faces, hts: Heights, f_t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each node's tile: its faces and vertices, walking its ring of balanced forces."""
+    h_force = np.empty((2 * net.n_edges, 2))
+    h_force[0::2], h_force[1::2] = f_t, -f_t
+    ring = faces.ring
+    off = faces.ring_offsets
+    tile_faces = faces.face[ring]
+    steps = h_force[ring]
+    cums = np.cumsum(steps, axis=0)
+    node_of = np.repeat(np.arange(net.n_nodes), np.diff(off))
+    first = off[:-1][node_of]
+    base = hts.heights[tile_faces[first]] - cums[first]
+    return tile_faces, base + cums
+
+
+def _quality_fields(
+    net: ForceNetwork, hts: Heights, f_t: np.ndarray, sig_t: np.ndarray
+) -> dict[str, float]:
+    """The :class:`ForceTiling` quality fields (drag correction, torque, balance, closure)."""
+    cell = net.cell
+    expect = np.column_stack([sig_t.T @ _rotate(cell.a1), sig_t.T @ _rotate(cell.a2)])
+    scale_g = max(float(np.max(np.abs(hts.periods))), 1e-300)
+    f_max = max(float(np.max(np.abs(net.force))), 1e-300)
+    ft_max = max(float(np.max(np.abs(f_t))), 1e-300)
+    big = sig_t * cell.area
+    rms_f = math.sqrt(float(np.mean(np.sum(net.force**2, axis=1))))
+    rms_d = math.sqrt(float(np.mean(np.sum((f_t - net.force) ** 2, axis=1))))
+    return {
+        "drag_correction": rms_d / rms_f if rms_f > 0 else 0.0,
+        "torque_asymmetry": float((big[0, 1] - big[1, 0]) / abs(big[0, 1]))
+        if big[0, 1] != 0
+        else math.nan,
+        "balance_error": float(np.max(np.abs(net.net_force(f_t)))) / f_max,
+        "closure_error": hts.closure_error / ft_max,
+        "period_error": float(np.max(np.abs(hts.periods - expect))) / scale_g,
+    }
 
 
 def rescale_tiling(tiling: ForceTiling, force_scale: float) -> ForceTiling:
