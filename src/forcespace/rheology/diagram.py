@@ -352,34 +352,16 @@ def flow_diagram(
     fr_e = _grid("frictional_fraction_err", frictional_fraction_err, shape)
 
     mu_c = select_mu_c(phi_a, sig_a, mu, params)
-    if params.mu_c is not None:
-        mu_c_source = "given"
-    elif mu_c == mu_c_at_point(phi_a, sig_a, mu, params):
-        mu_c_source = f"mu*({params.mu_c_phi}, {params.mu_c_sigma})"
-    else:
-        mu_c_source = "lowest finite mu* of the grid (none at the mu_c point)"
+    mu_c_source = _mu_c_source(phi_a, sig_a, mu, params, mu_c)
     unit_law = make_law(params.law, mu_c, 1.0)
-    if params.eta_prefactor is not None or params.law == "boyer":
-        k = params.eta_prefactor or 1.0
-    elif eta_s is not None:
-        k, _ = fit_power_prefactor(eta_s, mu, mu_c)
-    else:
-        k = 1.0
+    k = _eta_prefactor(params, eta_s, mu, mu_c)
     law = make_law(params.law, mu_c, k)
     scale = k if params.law == "boyer" else 1.0
 
     sigma_fine = log_grid(sig_a, params.n_fine)
     x_fine = np.log(sigma_fine)
-    mu_fine, dmu_fine, roots = _theory(sig_a, mu, mu_err, x_fine, unit_law, params.interpolant)
-    report(progress, 1, 3, "theory")
-    slope_fine = unit_law.dlneta_dmu(mu_fine) * dmu_fine
-    dst_region = np.nan_to_num(slope_fine, nan=-np.inf) > 1.0
-    max_slope = _row_max(slope_fine)
-    phi_dst = _phi_threshold(phi_a, max_slope, np.isfinite(mu).sum(axis=1) >= 2)
-    roots_err, phi_dst_err, roots_same = _bootstrap(
-        phi_a, sig_a, mu, mu_err, x_fine, unit_law, params, roots, phi_dst
-    )
-    eta_fine = law.eta(mu_fine) * scale
+    theory = _theory_part(phi_a, sig_a, mu, mu_err, x_fine, mu_c, unit_law, params, progress)
+    eta_fine = law.eta(theory["mu_fine"]) * scale
     eta_grid = np.where(np.isnan(mu), np.nan, law.eta(mu) * scale)  # unknown, not jammed
 
     out: dict[str, object] = {}
@@ -400,27 +382,81 @@ def flow_diagram(
         eta=eta_grid,
         jammed=np.asarray(mu <= mu_c),
         sigma_fine=sigma_fine,
-        mu_fine=mu_fine,
         eta_fine=eta_fine,
         gamma_dot_fine=flow_curve(sigma_fine, eta_fine),
-        slope_fine=slope_fine,
-        dst_lhs_fine=np.abs(dmu_fine) / mu_fine,
-        dst_rhs_fine=(mu_fine - mu_c) / (mu_fine + mu_c),
-        dst_region_fine=dst_region,
-        dst_roots=pad_roots(roots, params.max_roots),
-        dst_roots_err=roots_err,
-        dst_roots_stability=roots_same,
-        max_slope=max_slope,
-        phi_dst=phi_dst,
-        phi_dst_err=phi_dst_err,
         eta_sim=eta_s,
         eta_sim_err=eta_se,
         mu_sim=mu_s,
         mu_sim_err=mu_se,
         frictional_fraction=fr,
         provenance=Provenance.make("rheology", params),
+        **theory,  # type: ignore[arg-type]
         **out,  # type: ignore[arg-type]
     )
+
+
+def _mu_c_source(
+    phi: FloatArray, sigma: FloatArray, mu: FloatArray, params: RheologyParams, mu_c: float
+) -> str:
+    """Where mu_c came from, in words (:class:`FlowDiagram`'s ``mu_c_source``)."""
+    if params.mu_c is not None:
+        return "given"
+    if mu_c == mu_c_at_point(phi, sigma, mu, params):
+        return f"mu*({params.mu_c_phi}, {params.mu_c_sigma})"
+    return "lowest finite mu* of the grid (none at the mu_c point)"
+
+
+def _eta_prefactor(
+    params: RheologyParams, eta_sim: FloatArray | None, mu: FloatArray, mu_c: float
+) -> float:
+    """The law's prefactor K: given (or 1 for Boyer's law), else fitted to eta_sim, else 1."""
+    if params.eta_prefactor is not None or params.law == "boyer":
+        k = params.eta_prefactor or 1.0
+    elif eta_sim is not None:
+        k, _ = fit_power_prefactor(eta_sim, mu, mu_c)
+    else:
+        k = 1.0
+    return k
+
+
+def _theory_part(
+    phi: FloatArray,
+    sigma: FloatArray,
+    mu: FloatArray,
+    mu_err: FloatArray,
+    x_fine: FloatArray,
+    mu_c: float,
+    unit_law: ConstitutiveLaw,
+    params: RheologyParams,
+    progress: ProgressCallback | None,
+) -> dict[str, object]:
+    """DST from mu*: the fine-grid mu, slope S, both sides of Eq. 8, roots and phi_DST.
+
+    Returns the theory's :class:`FlowDiagram` fields on the fine grid, except the
+    viscosity (``eta_fine``, ``gamma_dot_fine``), which needs the law's prefactor.
+    """
+    mu_fine, dmu_fine, roots = _theory(sigma, mu, mu_err, x_fine, unit_law, params.interpolant)
+    report(progress, 1, 3, "theory")
+    slope_fine = unit_law.dlneta_dmu(mu_fine) * dmu_fine
+    dst_region = np.nan_to_num(slope_fine, nan=-np.inf) > 1.0
+    max_slope = _row_max(slope_fine)
+    phi_dst = _phi_threshold(phi, max_slope, np.isfinite(mu).sum(axis=1) >= 2)
+    roots_err, phi_dst_err, roots_same = _bootstrap(
+        phi, sigma, mu, mu_err, x_fine, unit_law, params, roots, phi_dst
+    )
+    return {
+        "mu_fine": mu_fine,
+        "slope_fine": slope_fine,
+        "dst_lhs_fine": np.abs(dmu_fine) / mu_fine,
+        "dst_rhs_fine": (mu_fine - mu_c) / (mu_fine + mu_c),
+        "dst_region_fine": dst_region,
+        "dst_roots": pad_roots(roots, params.max_roots),
+        "dst_roots_err": roots_err,
+        "dst_roots_stability": roots_same,
+        "max_slope": max_slope,
+        "phi_dst": phi_dst,
+        "phi_dst_err": phi_dst_err,
+    }
 
 
 def _simulation_part(

@@ -178,6 +178,55 @@ def _fit_frictional(
     )  # fmt: skip
 
 
+# the fit's variables: ln sigma* and ln alpha_s, the others as they are
+_TO_X = {
+    "phi_j0": lambda v: v,
+    "phi_jmu": lambda v: v,
+    "sigma_star": math.log,
+    "beta": lambda v: v,
+    "alpha_s": math.log,
+}
+_FROM_X = {
+    "phi_j0": lambda v: v,
+    "phi_jmu": lambda v: v,
+    "sigma_star": math.exp,
+    "beta": lambda v: v,
+    "alpha_s": math.exp,
+}
+
+
+def _fit_points(
+    phi: FloatArray, sigma: FloatArray, eta_r: ArrayLike, eta_err: ArrayLike | None
+) -> tuple[FloatArray, NDArray[np.bool_], tuple[FloatArray, ...]]:
+    """The sigma grid, the usable points' mask and their (phi, sigma, ln eta_r, weight)."""
+    eta = np.asarray(eta_r, dtype=float)
+    if eta.shape != (phi.size, sigma.size):
+        raise ParameterError(f"eta_r has shape {eta.shape}, expected {(phi.size, sigma.size)}")
+    pp, ss = np.meshgrid(phi, sigma, indexing="ij")
+    rel = np.full(eta.shape, 0.05) if eta_err is None else np.asarray(eta_err) / eta
+    ok = np.isfinite(eta) & (eta > 0) & np.isfinite(rel) & (rel > 0)
+    if ok.sum() < 3:
+        raise ParameterError("eta_r needs at least three finite points for a Wyart-Cates fit")
+    return ss, ok, (pp[ok], ss[ok], np.log(eta[ok]), 1.0 / rel[ok])
+
+
+def _model_values(fixed: dict[str, float], free: list[str], p: FloatArray) -> dict[str, float]:
+    """The model's five parameters: ``fixed`` and the ``free`` ones from the fit's ``p``."""
+    vals = dict(fixed)
+    vals.update({n: _FROM_X[n](float(v)) for n, v in zip(free, p)})
+    return vals
+
+
+def _log_eta_residuals(
+    v: dict[str, float], x_phi: FloatArray, x_sig: FloatArray, y: FloatArray, w: FloatArray
+) -> FloatArray:
+    """Weighted residuals of ln eta_r = ln alpha_s - 2 ln(1 - phi/phi_J(sigma)) at ``v``."""
+    f = np.exp(-((v["sigma_star"] / x_sig) ** v["beta"]))
+    pj = f * min(v["phi_jmu"], v["phi_j0"] - 1e-6) + (1 - f) * v["phi_j0"]
+    gap = np.maximum(1.0 - x_phi / pj, 1e-8)
+    return (math.log(v["alpha_s"]) - 2.0 * np.log(gap) - y) * w
+
+
 def fit_wyart_cates(
     phi: ArrayLike,
     sigma: ArrayLike,
@@ -197,15 +246,7 @@ def fit_wyart_cates(
     """
     phi = np.asarray(phi, dtype=float)
     sigma = np.asarray(sigma, dtype=float)
-    eta = np.asarray(eta_r, dtype=float)
-    if eta.shape != (phi.size, sigma.size):
-        raise ParameterError(f"eta_r has shape {eta.shape}, expected {(phi.size, sigma.size)}")
-    pp, ss = np.meshgrid(phi, sigma, indexing="ij")
-    rel = np.full(eta.shape, 0.05) if eta_err is None else np.asarray(eta_err) / eta
-    ok = np.isfinite(eta) & (eta > 0) & np.isfinite(rel) & (rel > 0)
-    if ok.sum() < 3:
-        raise ParameterError("eta_r needs at least three finite points for a Wyart-Cates fit")
-    x_phi, x_sig, y, w = pp[ok], ss[ok], np.log(eta[ok]), 1.0 / rel[ok]
+    ss, ok, (x_phi, x_sig, y, w) = _fit_points(phi, sigma, eta_r, eta_err)
     init = initial or WyartCates(
         phi_j0=min(0.95, max(0.84, phi.max() + 0.03)),
         phi_jmu=min(phi.max() + 0.01, 0.9),
@@ -221,20 +262,6 @@ def fit_wyart_cates(
         fixed = {"sigma_star": s_star, "beta": beta}
         fixed_err = {"sigma_star": ds, "beta": db}
     free = [n for n in _NAMES if n not in fixed]
-    to_x = {
-        "phi_j0": lambda v: v,
-        "phi_jmu": lambda v: v,
-        "sigma_star": math.log,
-        "beta": lambda v: v,
-        "alpha_s": math.log,
-    }
-    from_x = {
-        "phi_j0": lambda v: v,
-        "phi_jmu": lambda v: v,
-        "sigma_star": math.exp,
-        "beta": lambda v: v,
-        "alpha_s": math.exp,
-    }
     bounds = {
         "phi_j0": (x_phi.max() + 1e-4, 0.99),
         "phi_jmu": (0.3, 0.99),
@@ -243,26 +270,17 @@ def fit_wyart_cates(
         "alpha_s": (-10.0, 10.0),
     }
 
-    def model_of(p: FloatArray) -> dict[str, float]:
-        vals = dict(fixed)
-        vals.update({n: from_x[n](float(v)) for n, v in zip(free, p)})
-        return vals
-
     def resid(p: FloatArray) -> FloatArray:
-        v = model_of(p)
-        f = np.exp(-((v["sigma_star"] / x_sig) ** v["beta"]))
-        pj = f * min(v["phi_jmu"], v["phi_j0"] - 1e-6) + (1 - f) * v["phi_j0"]
-        gap = np.maximum(1.0 - x_phi / pj, 1e-8)
-        return (math.log(v["alpha_s"]) - 2.0 * np.log(gap) - y) * w
+        return _log_eta_residuals(_model_values(fixed, free, p), x_phi, x_sig, y, w)
 
-    p0 = np.array([to_x[n](getattr(init, n)) for n in free])
+    p0 = np.array([_TO_X[n](getattr(init, n)) for n in free])
     lo = np.array([bounds[n][0] for n in free])
     hi = np.array([bounds[n][1] for n in free])
     p0 = np.clip(p0, lo + 1e-9, hi - 1e-9)
     res = least_squares(resid, p0, bounds=(lo, hi), x_scale="jac")
     if not res.success:
         raise ConvergenceError(f"Wyart-Cates fit did not converge: {res.message}")
-    vals = model_of(res.x)
+    vals = _model_values(fixed, free, res.x)
     vals["phi_jmu"] = min(vals["phi_jmu"], vals["phi_j0"] - 1e-6)
     cov = _covariance(res)
     dof = max(int(ok.sum()) - len(free), 1)
