@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from forcespace.errors import DataFormatError
+from forcespace.geometry.box import PeriodicCell
 from forcespace.geometry.lees_edwards import sheared_box_cell, wrap_positions_velocities
 from forcespace.io.text import read_text
 from forcespace.suspension.snapshot import Snapshot
@@ -331,14 +332,8 @@ def _repair_pairs(
     return n_flip
 
 
-def _frame(
-    par_h: LfdemHeader,
-    int_h: LfdemHeader,
-    pb: _Block,
-    ib: _Block,
-    repair: bool,
-    last: bool = False,
-) -> tuple[Snapshot, int, float, float]:
+def _particle_table(par_h: LfdemHeader, pb: _Block, last: bool) -> np.ndarray:
+    """The frame's particle lines, checked: np of them, indices in order, radii positive."""
     n = par_h.n_particles
     par = _table(par_h, pb, _PAR_COLUMNS)
     if last and par.shape[0] < n:
@@ -357,6 +352,60 @@ def _frame(
     if np.any(radii <= 0):
         bad = int(np.flatnonzero(radii <= 0)[0])
         raise DataFormatError(f"{par_h.path}:{pb.lines[bad]}: non-positive radius")
+    return par
+
+
+def _pair_labels(
+    int_h: LfdemHeader, ib: _Block, table: np.ndarray, n: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs' particle labels (i, j) as read, checked: integers in [0, n), i != j."""
+    i = table[:, 0].astype(np.int64)
+    j = table[:, 1].astype(np.int64)
+    bad = (i < 0) | (j < 0) | (i >= n) | (j >= n) | (i == j) | (table[:, 0] != i)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise DataFormatError(f"{int_h.path}:{ib.lines[k]}: bad particle labels {i[k]}, {j[k]}")
+    return i, j
+
+
+def _pair_shifts(
+    int_h: LfdemHeader,
+    ib: _Block,
+    cell: PeriodicCell,
+    pos: np.ndarray,
+    i: np.ndarray,
+    j: np.ndarray,
+    approx: np.ndarray,
+    dist: np.ndarray,
+) -> np.ndarray:
+    """The periodic image of j nearest i + ``approx`` (normal times distance), checked.
+
+    The branch vector pos[j] + shift - pos[i] must agree with ``approx`` within
+    1e-2 + 1e-3 ``dist`` (the normal and gap are the file's, the positions too).
+    """
+    shift = np.rint(cell.fractional(approx - pos[j] + pos[i])).astype(np.int64)
+    branch = pos[j] + shift @ cell.matrix.T - pos[i]
+    miss = np.hypot(*(branch - approx).T)
+    if np.any(miss > 1e-2 + 1e-3 * dist):
+        k = int(np.argmax(miss))
+        raise DataFormatError(
+            f"{int_h.path}:{ib.lines[k]}: pair ({i[k]}, {j[k]}) normal and gap disagree with "
+            f"the positions by {miss[k]:.3g} a"
+        )
+    return shift
+
+
+def _frame(
+    par_h: LfdemHeader,
+    int_h: LfdemHeader,
+    pb: _Block,
+    ib: _Block,
+    repair: bool,
+    last: bool = False,
+) -> tuple[Snapshot, int, float, float]:
+    n = par_h.n_particles
+    par = _particle_table(par_h, pb, last)
+    radii = par[:, 1]
     rate = pb.values["shear rate"]
     cell = sheared_box_cell(par_h.lx, par_h.lz, pb.values["shear disp"])
     pos, vel, _ = wrap_positions_velocities(par[:, [2, 4]], par[:, [5, 7]], cell, rate)
@@ -365,12 +414,7 @@ def _frame(
     drag_torque = -(4.0 / 3.0) * radii**3 * (omega + 0.5 * rate)
 
     table = _table(int_h, ib, _INT_COLUMNS)
-    i = table[:, 0].astype(np.int64)
-    j = table[:, 1].astype(np.int64)
-    bad = (i < 0) | (j < 0) | (i >= n) | (j >= n) | (i == j) | (table[:, 0] != i)
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise DataFormatError(f"{int_h.path}:{ib.lines[k]}: bad particle labels {i[k]}, {j[k]}")
+    i, j = _pair_labels(int_h, ib, table, n)
     swap = i > j  # store i < j: reverse the pair (normal and forces change sign)
     sgn = np.where(swap, -1.0, 1.0)[:, None]
     nrm = table[:, [3, 5]] * sgn
@@ -381,16 +425,7 @@ def _frame(
     i, j = np.where(swap, j, i), np.where(swap, i, j)
     _check_unique_pairs(int_h.path, ib, i * n + j)
     dist = (2.0 + gap) * (radii[i] + radii[j]) / 2.0
-    approx = nrm * dist[:, None]
-    shift = np.rint(cell.fractional(approx - pos[j] + pos[i])).astype(np.int64)
-    branch = pos[j] + shift @ cell.matrix.T - pos[i]
-    miss = np.hypot(*(branch - approx).T)
-    if np.any(miss > 1e-2 + 1e-3 * dist):
-        k = int(np.argmax(miss))
-        raise DataFormatError(
-            f"{int_h.path}:{ib.lines[k]}: pair ({i[k]}, {j[k]}) normal and gap disagree with "
-            f"the positions by {miss[k]:.3g} a"
-        )
+    shift = _pair_shifts(int_h, ib, cell, pos, i, j, nrm * dist[:, None], dist)
     state = table[:, 2].astype(np.int8)
     f_cont = f_cn[:, None] * nrm - f_ct
     f_rep = f_r[:, None] * nrm
