@@ -235,6 +235,42 @@ def _least_squares(
     return best
 
 
+def _derived_errors(popt: np.ndarray, pcov: np.ndarray) -> np.ndarray:
+    """Errors of (H, xi, I) from the covariance of (C, a, b), central-difference Jacobian."""
+    jac = np.empty((3, 3))
+    for k in range(3):
+        step = 1e-6 * max(abs(popt[k]), 1e-12)
+        up, down = popt.copy(), popt.copy()
+        up[k] += step
+        down[k] -= step
+        jac[:, k] = (np.array(clustering_measures(*up)) - np.array(clustering_measures(*down))) / (
+            2 * step
+        )
+    return np.sqrt(np.maximum(np.einsum("ik,kl,il->i", jac, pcov, jac), 0.0))
+
+
+def _bootstrap_errors(
+    r_lo: np.ndarray,
+    r_hi: np.ndarray,
+    sig: np.ndarray,
+    popt: np.ndarray,
+    resamples: np.ndarray | None,
+    use: np.ndarray,
+) -> np.ndarray:
+    """Scatter of (H, xi, I) over the replicas refitted from ``popt`` (NaN: under 2 fits)."""
+    boot_err = np.full(3, np.nan)
+    if resamples is not None and len(resamples) >= 2:
+        start = [tuple(float(v) for v in popt)]
+        measures = []
+        for replica in np.asarray(resamples, dtype=float)[:, use]:
+            fit = _least_squares(r_lo, r_hi, replica, sig, start, max_nfev=20)
+            if fit is not None:
+                measures.append(clustering_measures(*fit[1]))
+        if len(measures) >= 2:
+            boot_err = np.std(np.array(measures), axis=0, ddof=1)
+    return boot_err
+
+
 def fit_clustering(
     r_edges: np.ndarray,
     g2: np.ndarray,
@@ -274,27 +310,9 @@ def fit_clustering(
     message = "; ".join(notes)
     c, a, b = (float(v) for v in popt)
     values = np.array(clustering_measures(c, a, b))
-    jac = np.empty((3, 3))
-    for k in range(3):
-        step = 1e-6 * max(abs(popt[k]), 1e-12)
-        up, down = popt.copy(), popt.copy()
-        up[k] += step
-        down[k] -= step
-        jac[:, k] = (np.array(clustering_measures(*up)) - np.array(clustering_measures(*down))) / (
-            2 * step
-        )
-    derived_err = np.sqrt(np.maximum(np.einsum("ik,kl,il->i", jac, pcov, jac), 0.0))
+    derived_err = _derived_errors(popt, pcov)
     perr = np.sqrt(np.maximum(np.diag(pcov), 0.0))
-    boot_err = np.full(3, np.nan)
-    if resamples is not None and len(resamples) >= 2:
-        start = [tuple(float(v) for v in popt)]
-        measures = []
-        for replica in np.asarray(resamples, dtype=float)[:, use]:
-            fit = _least_squares(r_lo, r_hi, replica, sig, start, max_nfev=20)
-            if fit is not None:
-                measures.append(clustering_measures(*fit[1]))
-        if len(measures) >= 2:
-            boot_err = np.std(np.array(measures), axis=0, ddof=1)
+    boot_err = _bootstrap_errors(r_lo, r_hi, sig, popt, resamples, use)
     return ClusteringFit(
         c=c,
         a=a,
