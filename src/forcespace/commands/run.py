@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -30,7 +30,8 @@ from forcespace.commands.report import add_points_argument
 from forcespace.errors import ParameterError
 
 if TYPE_CHECKING:
-    from forcespace.study.runner import Stage
+    from forcespace.study.config import StatePoint, Study
+    from forcespace.study.runner import Stage, StudyRun
 
 NAME = "run"
 HELP = "run a study (every stage at every state point), skipping finished tasks"
@@ -183,10 +184,8 @@ def run_stages(args: argparse.Namespace, pipeline: Sequence[Stage], *, paper: bo
     file in the root and builds the report, and tasks are ordered by the paper's cost
     model (:func:`forcespace.estimate.point_priorities`).
     """
-    from forcespace.io.hdf5 import is_complete
-    from forcespace.progress import tqdm_progress
     from forcespace.study.config import load_study
-    from forcespace.study.runner import StudyIncomplete, plan_study, run_study, study_tables
+    from forcespace.study.runner import plan_study, study_tables
 
     if args.workers is not None and args.workers < 1:
         raise ParameterError(f"--workers={args.workers} must be at least 1")
@@ -202,26 +201,10 @@ def run_stages(args: argparse.Namespace, pipeline: Sequence[Stage], *, paper: bo
     if args.status or args.dry_run:
         print(f"{study.name}: results under {root.resolve()}", file=sys.stderr)
     if args.status:
-        from forcespace.study.runner import task_failures, task_timings
-        from forcespace.study.status import status_table, timing_lines
-
-        for line in status_table(tasks, lambda t: is_complete(t.path)):
-            print(line)
-        planned = {t.key for t in tasks}
-        for line in timing_lines(task_timings(root), planned):
-            print(line)
-        for failure in task_failures(root):
-            if failure.get("key") in planned:
-                print(f"failed: {failure['label']}: {failure['message']} ({failure['when']})")
+        _print_status(tasks, root)
         return 0
     if args.dry_run:
-        number = {p: k for k, p in enumerate(study.grid)}
-        for task in tasks:
-            state = "done" if is_complete(task.path) else "todo"
-            where = "-" if task.point is None else str(number[task.point])
-            print(f"{state}  {where:>4}  {task.label:<40s} {task.path}")
-        n_done = sum(is_complete(t.path) for t in tasks)
-        print(f"{study.name}: {len(tasks)} tasks, {n_done} done, {len(tasks) - n_done} to do")
+        _print_dry_run(study, tasks)
         return 0
     check_output(root, folder=True)
     full_pipeline = args.point is None and paper
@@ -233,6 +216,63 @@ def run_stages(args: argparse.Namespace, pipeline: Sequence[Stage], *, paper: bo
         from forcespace.estimate import point_priorities
 
         priority = point_priorities(study)
+    outcome = _run_tasks(args, study, pipeline, root, tasks, priority)
+    if outcome is None:
+        return 1
+    print(
+        f"{study.name}: {len(outcome.computed)} tasks computed, {len(outcome.skipped)} already "
+        f"done ({outcome.scheduler}); results in {outcome.root / 'results'}"
+    )
+    if full_pipeline and not args.no_report:
+        from forcespace.report import build_report
+
+        index = build_report(outcome.root, study_copy, points=args.points)
+        print(f"{study.name}: report in {index}")
+    return 0
+
+
+def _print_status(tasks: Sequence[Any], root: Path) -> None:
+    """``--status``: the stages x state points table, the timings, the planned failures."""
+    from forcespace.io.hdf5 import is_complete
+    from forcespace.study.runner import task_failures, task_timings
+    from forcespace.study.status import status_table, timing_lines
+
+    for line in status_table(tasks, lambda t: is_complete(t.path)):
+        print(line)
+    planned = {t.key for t in tasks}
+    for line in timing_lines(task_timings(root), planned):
+        print(line)
+    for failure in task_failures(root):
+        if failure.get("key") in planned:
+            print(f"failed: {failure['label']}: {failure['message']} ({failure['when']})")
+
+
+def _print_dry_run(study: Study, tasks: Sequence[Any]) -> None:
+    """``--dry-run``: each task, done or to do, with its state point's number and path."""
+    from forcespace.io.hdf5 import is_complete
+
+    number = {p: k for k, p in enumerate(study.grid)}
+    for task in tasks:
+        state = "done" if is_complete(task.path) else "todo"
+        where = "-" if task.point is None else str(number[task.point])
+        print(f"{state}  {where:>4}  {task.label:<40s} {task.path}")
+    n_done = sum(is_complete(t.path) for t in tasks)
+    print(f"{study.name}: {len(tasks)} tasks, {n_done} done, {len(tasks) - n_done} to do")
+
+
+def _run_tasks(
+    args: argparse.Namespace,
+    study: Study,
+    pipeline: Sequence[Stage],
+    root: Path,
+    tasks: Sequence[Any],
+    priority: Mapping[StatePoint, float] | None,
+) -> StudyRun | None:
+    """Run the study under a progress bar; None (failures printed) if tasks failed."""
+    from forcespace.io.hdf5 import is_complete
+    from forcespace.progress import tqdm_progress
+    from forcespace.study.runner import StudyIncomplete, run_study
+
     progress, close = (
         (None, None) if args.no_progress else tqdm_progress(study.name, bar_format=BAR_FORMAT)
     )
@@ -240,7 +280,7 @@ def run_stages(args: argparse.Namespace, pipeline: Sequence[Stage], *, paper: bo
         n_done = sum(is_complete(t.path) for t in tasks)
         progress(n_done, len(tasks), starting_line(study, n_done, len(tasks), args.workers))
     try:
-        outcome = run_study(
+        return run_study(
             study,
             pipeline,
             root,
@@ -263,17 +303,7 @@ def run_stages(args: argparse.Namespace, pipeline: Sequence[Stage], *, paper: bo
             f"`forcespace report {root} --partial` shows what is there; a rerun retries them",
             file=sys.stderr,
         )
-        return 1
+        return None
     finally:
         if close is not None:
             close()
-    print(
-        f"{study.name}: {len(outcome.computed)} tasks computed, {len(outcome.skipped)} already "
-        f"done ({outcome.scheduler}); results in {outcome.root / 'results'}"
-    )
-    if full_pipeline and not args.no_report:
-        from forcespace.report import build_report
-
-        index = build_report(outcome.root, study_copy, points=args.points)
-        print(f"{study.name}: report in {index}")
-    return 0
