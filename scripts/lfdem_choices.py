@@ -3,10 +3,10 @@
 Issue 17 item 5(b). Two parameters of :class:`~forcespace.suspension.params.SuspensionParams`
 select them (docs/lfdem.md, "forcespace's model against LF_DEM's"):
 
-* ``lubrication_stress``: "dipole" (forcespace's default, -sym(r (x) f)/A of the pair
+* ``lubrication_stress``: "dipole" (forcespace's former default, -sym(r (x) f)/A of the pair
   force at the centre distance r) or "stresslet" (Jeffrey & Onishi's leading stresslet,
   LF_DEM's);
-* ``lubrication_distance``: "centre" (forcespace's default, the lubrication geometry at
+* ``lubrication_distance``: "centre" (forcespace's former default, the lubrication geometry at
   r: the affine drive of the relative velocity gamma_dot r E.n) or "radii_sum" (J&O's
   at-contact tensors at a1 + a2, LF_DEM's).
 
@@ -30,11 +30,11 @@ default paths of tests/sample_paths.py):
    the rate LF_DEM wrote for that frame; with P and mu.
 
 5. **At forcespace's own sigma = 1 states** (only with ``--sigma1-strain S``): a run of
-   S strain per phi in (0.76, 0.78) (N = 500, sigma = 1, the defaults), then, at its last
-   state (positions, contacts and springs as the run left them), eta_r = sigma/rate, P
-   and mu of the four combinations, each over the default's. This is the change at fixed
-   configuration only: what the choices do to the structure (the contact number) needs
-   runs with them.
+   S strain per phi in (0.76, 0.78) (N = 500, sigma = 1, forcespace's former choices),
+   then, at its last state (positions, contacts and springs as the run left them),
+   eta_r = sigma/rate, P and mu of the four combinations, each over the former choices'.
+   This is the change at fixed configuration only: what the choices do to the structure
+   (the contact number) needs runs with them (scripts/lfdem_sigma1_runs.py).
 
 Usage (about 10 s; with ``--sigma1-strain 1`` about 10 minutes more on 2 busy cores):
 ``.venv/bin/python scripts/lfdem_choices.py``; the printed tables are the ones in
@@ -238,14 +238,16 @@ def shear_rates(s, base: SuspensionParams) -> dict:
 
 
 def sigma1_states(strain: float) -> dict:
-    """Per phi: (eta_r, P, mu) per combination at the end of a default sigma = 1 run."""
+    """Per phi: (eta_r, P, mu) per combination at the end of a sigma = 1 run made with
+    forcespace's former choices (dipole, centre; the defaults until 2026-12-17)."""
     from forcespace.suspension.run import _load_checkpoint, simulate
 
     out = {}
     for phi in (0.76, 0.78):
         p = SuspensionParams(
             n_particles=500, phi=phi, sigma=1.0, equilibration_strain=strain, n_snapshots=1,
-            checkpoint_interval=strain, seed=1,
+            checkpoint_interval=strain, seed=1, lubrication_stress="dipole",
+            lubrication_distance="centre",
         )  # fmt: skip
         with tempfile.TemporaryDirectory() as tmp:
             ck = Path(tmp) / "run.npz"
@@ -319,7 +321,7 @@ def main() -> None:
         return
     print()
     print(f"5. at forcespace's sigma = 1 states (N = 500, {args.sigma1_strain:g} strain, seed 1)")
-    print("  phi   lubrication_stress  lubrication_distance   eta_r    P      mu     / default")
+    print("  phi   lubrication_stress  lubrication_distance   eta_r    P      mu     / former")
     for phi, rows in sigma1_states(args.sigma1_strain).items():
         ref = rows["dipole", "centre"]
         for combo, (eta, press, mu) in rows.items():

@@ -67,7 +67,8 @@ class Params:
     behaviour from before it existed, ``{field: old value}``: :meth:`to_dict` (so every
     content key and the stored canonical JSON) leaves such a field out while it holds
     that value and that value is its default, so adding the field changed no key. A
-    field whose default changes is always written."""
+    field whose default changes is always written, and a stored result that lacks the
+    field is read with the old value (:mod:`forcespace.io.hdf5`), not the new default."""
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data view (nested params become dicts, tuples become lists), without the

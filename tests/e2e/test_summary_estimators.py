@@ -6,7 +6,10 @@ study, as its simulations make them. They are a toy's (N = 40-60 over a tenth of
 strain), so what they pin is the estimator, not physics. Before (fixed window from the
 equilibration strain, 2-10 batch means, quadrature of relative errors), at
 (0.76, 10): eta_r 60.27 +- 22.1, mu 1.248 +- 0.172; at (0.8, 10): eta_r -4578 +- 1.8e5
-(a window over which the mean rate nearly vanished).
+(a window over which the mean rate nearly vanished). The simulations changed once since
+(LF_DEM's lubrication choices became the defaults, docs/lfdem.md): with forcespace's
+former choices the pins were eta_r 50.10 +- 11.07, mu 1.605 +- 0.442 at (0.76, 10) and
+eta_r 259.6 +- 220.3, mu 0.630 +- 0.105 at (0.8, 10).
 """
 
 from __future__ import annotations
@@ -22,14 +25,14 @@ from forcespace.stats import block_jackknife_ratio
 from forcespace.suspension.summary import steady_mask
 
 PINNED = {  # eta_r, eta_r_err, mu, mu_err, steady_start_strain, n_blocks_used
-    "phi0.76_sigma10": (50.096850486179676, 11.07333099667585, 1.6048314452517427,
-                        0.4418312214490425, 0.03880542886560032, 2),
-    "phi0.76_sigma100": (28.246949090799617, 3.0403518906641462, 3.52379884967691,
-                         0.8899540311321796, 0.0662294853261781, 2),
-    "phi0.8_sigma10": (259.61016034787383, 220.27713354372293, 0.6300081721446164,
-                       0.10512029216566177, 0.04151808882394419, 2),
-    "phi0.8_sigma100": (87.02856058538451, 103.9800392289576, 1.0690538889799988,
-                        0.5530168388696928, 0.06137965442304573, 2),
+    "phi0.76_sigma10": (39.17945603886096, 2.188813462886298, 1.6700501429992294,
+                        0.4785158354717648, 0.03925298957153525, 2),
+    "phi0.76_sigma100": (26.83702298255209, 3.1355126095405352, 3.260487927369259,
+                         0.7969182777719106, 0.0666687481078926, 2),
+    "phi0.8_sigma10": (143.50858265517348, 158.69172625061495, 0.7414371894076078,
+                       0.2359556804356553, 0.041706736406716266, 2),
+    "phi0.8_sigma100": (83.78934036447417, 106.04654109122241, 1.0815072568258006,
+                        0.6741918057570744, 0.0613725040801348, 2),
 }  # fmt: skip
 
 

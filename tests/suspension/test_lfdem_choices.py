@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 
 import numpy as np
@@ -109,16 +110,32 @@ def test_stresslet_is_the_dipole_at_the_radii_sum(xi) -> None:
     assert lub["stresslet"] / lub["dipole"] == pytest.approx(r0 / r, rel=1e-10)
 
 
-def test_defaults_keep_every_content_key() -> None:
+def test_defaults_are_lfdem_and_old_results_keep_their_choices(tmp_path) -> None:
+    """The defaults are LF_DEM's choices and enter every key; forcespace's former ones
+    keep the key they had before the fields existed (commit bb1e9c5) only through the
+    stored files: a file written before the fields existed is read with the old values."""
+    import h5py
+
+    from forcespace.io.hdf5 import _attrs_digest, load_result, save_result
+
     p = SuspensionParams()
-    assert not set(SuspensionParams.KEY_NEUTRAL) & set(p.to_dict())
-    # the canonical JSON of the defaults before the two fields existed (commit bb1e9c5)
-    digest = hashlib.sha256(p.canonical_json().encode()).hexdigest()
+    assert (p.lubrication_stress, p.lubrication_distance) == ("stresslet", "radii_sum")
+    assert set(SuspensionParams.KEY_NEUTRAL) <= set(p.to_dict())
+    old = p.replace(lubrication_stress="dipole", lubrication_distance="centre")
+    assert old.to_dict()["lubrication_distance"] == "centre"  # no longer the default
+    for q in (p, old):
+        assert SuspensionParams.from_mapping(q.to_dict()) == q
+    before_fields = {k: v for k, v in old.to_dict().items() if k not in p.KEY_NEUTRAL}
+    digest = hashlib.sha256(
+        json.dumps(before_fields, sort_keys=True, separators=(",", ":")).encode()
+    ).hexdigest()
     assert digest == "356a2bee56a8adf5e8e8ce7c24ff61a0d230044e0e695bf355333eaf3347c91c"
-    q = p.replace(lubrication_stress="stresslet", lubrication_distance="radii_sum")
-    assert q.to_dict()["lubrication_distance"] == "radii_sum"
-    assert SuspensionParams.from_mapping(q.to_dict()) == q
-    assert SuspensionParams.from_mapping(p.to_dict()) == p
+    path = save_result(p, tmp_path / "params.h5")
+    with h5py.File(path, "a") as handle:  # as written before the two fields existed
+        for name in SuspensionParams.KEY_NEUTRAL:
+            del handle.attrs[name]
+        handle.attrs["__attrs_sha256__"] = _attrs_digest(handle)
+    assert load_result(path, SuspensionParams) == old
 
 
 @pytest.mark.parametrize("combo", [("stresslet", "centre"), ("dipole", "radii_sum")])

@@ -369,6 +369,8 @@ def _read_dataclass(group: h5py.Group, path: Path) -> Any:
                 values[name] = _read_dataclass(sub, path)
         elif name in group.attrs:
             values[name] = _read_attr(group.attrs[name], field.type)
+        elif name in getattr(cls, "KEY_NEUTRAL", {}):
+            values[name] = cls.KEY_NEUTRAL[name]  # written before the field existed
         elif field.default is not dataclasses.MISSING or (
             field.default_factory is not dataclasses.MISSING
         ):

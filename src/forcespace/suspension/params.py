@@ -61,12 +61,15 @@ class SuspensionParams(Params):
     ``control = "stress"`` (the paper's protocol) imposes ``sigma``; ``control = "rate"``
     imposes ``shear_rate`` (then ``sigma`` only sets the automatic k_n).
 
-    The lubrication choices at their old values stay out of the keys (:attr:`KEY_NEUTRAL`):
+    The two lubrication choices default to LF_DEM's since their defaults changed
+    (issue 17 item 5b), so every parameter set writes them into its key; a stored result
+    that predates the fields was made with forcespace's former choices
+    (:attr:`KEY_NEUTRAL`, read back by :mod:`forcespace.io.hdf5`):
 
-    >>> "lubrication_stress" in SuspensionParams().to_dict()
-    False
-    >>> SuspensionParams(lubrication_stress="stresslet").to_dict()["lubrication_stress"]
+    >>> SuspensionParams().to_dict()["lubrication_stress"]
     'stresslet'
+    >>> SuspensionParams(lubrication_stress="dipole").to_dict()["lubrication_stress"]
+    'dipole'
     """
 
     STAGE: ClassVar[str] = "suspension"
@@ -100,20 +103,21 @@ class SuspensionParams(Params):
     springs: Literal["explicit", "implicit"] = "explicit"
     checkpoint_interval: float = 0.5  # strain between checkpoints (when a path is given)
     # Two lubrication choices where forcespace and LF_DEM differ (issue 17, item 5b;
-    # docs/lfdem.md "forcespace's model against LF_DEM's"). Defaults: forcespace's own.
-    # lubrication_stress: the stress of a non-contact pair, "dipole" -sym(r (x) f)/A of
-    # the pair force at the centre distance r, or "stresslet" Jeffrey & Onishi's (1984)
-    # leading stresslet S = -G~ V - H~ W + M:E of the non-affine velocities (LF_DEM's),
-    # which equals the dipole of its pair force at a1 + a2 (laws.py). Contacts: dipole.
-    lubrication_stress: Literal["dipole", "stresslet"] = "dipole"
+    # docs/lfdem.md "forcespace's model against LF_DEM's"). Defaults: LF_DEM's, measured
+    # there; "dipole" and "centre" are forcespace's former choices (before 2026-12-17).
+    # lubrication_stress: the stress of a non-contact pair, "stresslet" Jeffrey & Onishi's
+    # (1984) leading stresslet S = -G~ V - H~ W + M:E of the non-affine velocities
+    # (LF_DEM's), which equals the dipole of its pair force at a1 + a2 (laws.py), or
+    # "dipole" -sym(r (x) f)/A of the pair force at the centre distance r. Contacts: dipole.
+    lubrication_stress: Literal["dipole", "stresslet"] = "stresslet"
     # lubrication_distance: where a non-contact pair's lubrication geometry is taken.
+    # "radii_sum": at a1 + a2, J&O's at-contact tensors as LF_DEM uses them (the strain
+    # drive G~:E, H~:E at a1 + a2 and the lever arms a_k acting on non-affine velocities);
     # "centre": at r, the form invariant under rigid motion of the pair at every gap, so
-    # the affine drive is that of the relative velocity gamma_dot r E.n; "radii_sum": at
-    # a1 + a2, J&O's at-contact tensors as LF_DEM uses them (the strain drive G~:E, H~:E
-    # at a1 + a2 and the lever arms a_k acting on non-affine velocities).
-    lubrication_distance: Literal["centre", "radii_sum"] = "centre"
+    # the affine drive is that of the relative velocity gamma_dot r E.n.
+    lubrication_distance: Literal["centre", "radii_sum"] = "radii_sum"
 
-    #: Added after results were keyed (Params.KEY_NEUTRAL): left out of every key at these.
+    #: The values of results stored before these fields existed (Params.KEY_NEUTRAL).
     KEY_NEUTRAL: ClassVar[dict[str, object]] = {
         "lubrication_stress": "dipole",
         "lubrication_distance": "centre",
