@@ -155,3 +155,19 @@ def test_unknown_mu_star_is_not_jammed() -> None:
     fd = flow_diagram(phi, sigma, mu, params=RheologyParams(mu_c_missing="lowest"))
     assert np.isnan(fd.eta[0]).all() and np.isfinite(fd.eta[1, :2]).all()
     assert np.isnan(fd.phi_dst)  # one usable row, below the DST slope: no threshold
+
+
+def test_simulated_phi_dst_is_from_the_adjacent_slopes() -> None:
+    """Three stresses with secant slopes 0.32 and 0.83 (the demo's phi = 0.72 row) are not
+    DST, although PCHIP's end derivative there is 1.1; the next row's 1.68 is."""
+    phi, sigma = np.array([0.72, 0.78]), np.array([1.0, 2.0, 5.0])
+    eta = np.array([[25.69, 32.13, 68.50], [58.25, 81.90, 382.8]])
+    mu = np.full(eta.shape, 0.5)
+    diagram = flow_diagram(
+        phi, sigma, mu, np.full(mu.shape, 1e-3), RheologyParams(mu_c=0.3),
+        eta_sim=eta, eta_sim_err=0.05 * eta, mu_sim=mu,
+    )  # fmt: skip
+    assert np.nanmax(diagram.slope_sim_fine[0]) > 1.0  # the smooth curve's overshoot
+    s = np.log(eta[:, 1:] / eta[:, :-1]) / np.log(sigma[1:] / sigma[:-1])
+    g0, g1 = s[0].max() - 1.0, s[1].max() - 1.0
+    assert diagram.phi_dst_sim == pytest.approx(0.72 - 0.06 * g0 / (g1 - g0), rel=1e-12)

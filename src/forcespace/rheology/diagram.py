@@ -55,6 +55,7 @@ from forcespace.rheology.constitutive import ConstitutiveLaw, fit_power_prefacto
 from forcespace.rheology.dst import (
     INTERPOLANTS,
     SmoothCurve,
+    adjacent_slopes,
     crossings,
     dst_roots_from_slope,
     flow_curve,
@@ -151,6 +152,9 @@ class FlowDiagram(Result):
     gamma_dot_sim: FloatArray | None = None
     slope_sim_fine: FloatArray | None = None
     dst_roots_sim: FloatArray | None = None
+    # smallest phi where S between two adjacent simulated stresses reaches 1 (interpolated
+    # between rows): the data's own slopes, not the smooth curve's, whose end derivatives
+    # overshoot on a few stresses
     phi_dst_sim: float | None = None
     mu_c_simulation: float | None = None  # mu_c of the eta_sim vs mu_sim relation
     mu_c_source: str = ""  # where mu_c came from (given, the grid point, the lowest mu*)
@@ -468,7 +472,13 @@ def _simulation_part(
     mu_sim: FloatArray | None,
     params: RheologyParams,
 ) -> dict[str, object]:
-    """DST directly from the simulated viscosity: S = d ln eta_r/d ln sigma = 1."""
+    """DST directly from the simulated viscosity: S = d ln eta_r/d ln sigma = 1.
+
+    The roots and the fine slope come from the smooth curve through ln eta_r(ln sigma);
+    phi_dst_sim from the slopes between adjacent simulated stresses
+    (:func:`~forcespace.rheology.dst.adjacent_slopes`): on three stresses with secant
+    slopes 0.32 and 0.83, PCHIP's end derivative is 1.1, which is no DST in the data.
+    """
     slope = np.full((phi.size, x_fine.size), np.nan)
     roots: list[FloatArray] = []
     for a in range(phi.size):
@@ -480,12 +490,12 @@ def _simulation_part(
         curve = SmoothCurve.fit(np.log(sigma[ok]), np.log(eta[a, ok]), rel, params.interpolant)
         slope[a] = curve.derivative(x_fine)
         roots.append(dst_roots_from_slope(x_fine, slope[a], curve.derivative))
-    max_slope = _row_max(slope)
+    adjacent = adjacent_slopes(sigma, eta, np.zeros_like(eta) if eta_err is None else eta_err)[0]
     out: dict[str, object] = {
         "gamma_dot_sim": flow_curve(sigma[None, :], eta),
         "slope_sim_fine": slope,
         "dst_roots_sim": pad_roots(roots, params.max_roots),
-        "phi_dst_sim": _phi_threshold(phi, max_slope),
+        "phi_dst_sim": _phi_threshold(phi, _row_max(adjacent)),
     }
     if mu_sim is not None and np.any(np.isfinite(mu_sim)):
         mu_c_sim = params.mu_c_simulation

@@ -400,7 +400,7 @@ PIPELINE: tuple[Stage, ...] = (
         compute_calibrate, version=2, params=CalibrationParams,
     ),
     Stage(
-        "rheology", "rheology", ("calibrate", "summarize"), "study", compute_rheology, version=2,
+        "rheology", "rheology", ("calibrate", "summarize"), "study", compute_rheology, version=3,
         check=check_rheology_grid, params=RheologyParams,
     ),
 )  # fmt: skip
