@@ -219,3 +219,25 @@ def test_a_calibration_that_misses_its_target_is_flagged(ideal_curve: FreeEnergy
     assert "calibration missed" not in cal.mu_star_flag[0]
     assert abs(cal.paper_mu_star[0] - 0.33) > 0.005
     assert all("calibration missed: mu* = " in f for f in cal.paper_mu_star_flag)
+
+
+@pytest.mark.parametrize(
+    ("nodes", "added"),
+    [((0.45, 0.5, 0.55), (0.35, 0.4)), ((0.2, 0.25), (0.3, 0.35, 0.4, 0.45))],
+)
+def test_mechanical_nodes_are_extended_until_they_bracket_the_root(nodes, added) -> None:
+    """The ideal gas's mu* (0.3572) below or above the given nodes: nodes are added on the
+    root's side, two a round, until it is inside; with no extension it is NaN, flagged."""
+    params = FreeEnergyParams(
+        n_v=30, estimators=("mechanical",), mechanical_mu=nodes, n_sweeps=10,
+        n_tune_sweeps=5, record_every=2,
+    )  # fmt: skip
+    curve = free_energy(zero_potential(), params)
+    assert tuple(np.round(curve.mechanical.mu, 6)) == tuple(sorted(nodes + added))
+    assert curve.mechanical_mu_star == pytest.approx(IDEAL, abs=1e-9)
+    assert curve.mechanical_mu_star_flag == ""
+    fixed = free_energy(zero_potential(), params.replace(mechanical_extend=0))
+    assert tuple(fixed.mechanical.mu) == nodes
+    assert np.isnan(fixed.mechanical_mu_star)
+    side = "below" if nodes[0] > IDEAL else "above"
+    assert fixed.mechanical_mu_star_flag.endswith(f"(mu* {side})")

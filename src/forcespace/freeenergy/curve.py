@@ -57,7 +57,7 @@ from forcespace.freeenergy.mechanical import (
     mechanical_estimate,
     mechanical_f_p_star,
     mechanical_free_energy,
-    sample_mechanical,
+    sample_bracketing,
 )
 from forcespace.freeenergy.minimum import free_energy_per_vertex, minimize_free_energy
 from forcespace.freeenergy.npt import (
@@ -86,6 +86,7 @@ class FreeEnergyParams(Params):
     # sigma_box is the documented key of sigma (the field keeps its name: it is in the
     # content keys of results; forcespace.params)
     ALIASES: ClassVar[Mapping[str, str]] = {"sigma_box": "sigma"}
+    KEY_NEUTRAL: ClassVar[Mapping[str, object]] = {"mechanical_extend": 0}
 
     sigma: float = paper.SIGMA_BOX  # sigma_box = Gamma_yy = -Gamma_xx of the box [force units]
     n_v: int = paper.N_V  # physical number of vertices N_v
@@ -104,6 +105,9 @@ class FreeEnergyParams(Params):
     # Monte Carlo (mechanical and NPT routes), see MonteCarloParams
     mechanical_mu: tuple[float, ...] = (0.27, 0.30, 0.33, 0.36, 0.39, 0.42, 0.45)
     mechanical_degree: int = 2
+    # rounds of two nodes added beyond the span where the root lies, until it is inside
+    # (mechanical.sample_bracketing); 0: the nodes as given (before 2026-12-17)
+    mechanical_extend: int = 3
     n_sweeps: int = 200  # production sweeps per NVT node (dU/dmu is self-averaging)
     n_tune_sweeps: int = 100  # tuning and equilibration sweeps before recording
     record_every: int = 5
@@ -131,6 +135,7 @@ class FreeEnergyParams(Params):
         if self.calibrate_mu is not None and self.calibrate_with not in self.estimators:
             raise ParameterError(f"calibrate_with={self.calibrate_with!r} is not in estimators")
         require_choice("pair_counting", self.pair_counting, ("once", "seed_double"))
+        require_range("mechanical_extend", self.mechanical_extend, 0, None)
         for name in ("mu_grid", "mechanical_mu"):
             grid = getattr(self, name)
             if len(grid) < 2 or any(b <= a for a, b in itertools.pairwise(grid)):
@@ -270,9 +275,11 @@ def free_energy(
         )  # fmt: skip
     if "mechanical" in params.estimators:
         template = params.mc_params("nvt", params.n_sweeps, params.f_p_star)
-        mech = sample_mechanical(
-            potential, params.mechanical_mu, template, params.n_blocks, progress, n_workers
-        )
+        mech = sample_bracketing(
+            potential, params.mechanical_mu, template, params.f_p_star,
+            params.mechanical_degree, params.mechanical_extend, params.n_blocks, progress,
+            n_workers,
+        )  # fmt: skip
     if "npt" in params.estimators:
         template = params.mc_params("npt", params.npt_sweeps, params.f_p_star)
         npt = sample_npt(potential, template, params.npt_discard, progress)

@@ -17,7 +17,8 @@ Its error is the fit's standard error of p_ex at mu* over |h'(mu*)|. A root outs
 the node range is not extrapolated: mu* is NaN and the flag of
 :func:`mechanical_estimate` says "outside the sampled mu range [lo, hi]";
 :func:`bracketing_nodes` centres the nodes on a given mu (e.g. the data's own
-tiling-box mu) so that the root lies inside. The same fit
+tiling-box mu), and :func:`sample_bracketing` adds nodes on the root's side until the
+root lies inside. The same fit
 gives f_p* for a target mu (calibration, decision 13) and, by thermodynamic
 integration (METHODS.md 6.3 C), the free energy per vertex
 
@@ -99,14 +100,16 @@ def sample_mechanical(
     n_blocks: int = 10,
     progress: ProgressCallback | None = None,
     n_workers: int = 1,
+    stream: int = 2,
 ) -> MechanicalSamples:
     """Independent NVT runs (``template`` with ensemble="nvt", mu_init = node) per node.
 
     Each node's chain starts from uniform random scaled coordinates with its own
-    seed from ``SeedSequence([template.seed, 2])`` (the tuning sweeps equilibrate it), so
-    the nodes can run on ``n_workers`` processes with identical results.
+    seed from ``SeedSequence([template.seed, stream])`` (the tuning sweeps equilibrate
+    it), so the nodes can run on ``n_workers`` processes with identical results; nodes
+    added later (:func:`sample_bracketing`) take other streams.
     """
-    seeds = np.random.SeedSequence([template.seed, 2]).generate_state(len(mu_nodes))
+    seeds = np.random.SeedSequence([template.seed, stream]).generate_state(len(mu_nodes))
     tasks = [
         (potential, template.replace(ensemble="nvt", mu_init=float(m), seed=int(seeds[k]),
                                      n_saved_frames=0), n_blocks)
@@ -218,15 +221,14 @@ def mechanical_estimate(
     hi = min(fit.mu_hi + extrapolate, 0.999)
 
     def h(m: float) -> float:
-        return 1.0 / box_area(m, sigma) - f_p_star - float(fit(m))
+        return _h(fit, f_p_star, sigma, m)
 
     grid = np.linspace(lo, hi, 201)
     vals = np.array([h(m) for m in grid])
     change = np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)
     nodes = f"[{fit.mu_lo:.4g}, {fit.mu_hi:.4g}]"
     if change.size == 0:
-        # 1/A grows with mu: h < 0 throughout puts the root above the range
-        side = "above" if vals[-1] < 0 else "below"
+        side = "above" if root_side(fit, f_p_star, sigma) > 0 else "below"
         return math.nan, math.nan, f"outside the sampled mu range {nodes} (mu* {side})"
     k = int(change[0])
     root = grid[k] if vals[k] == 0 else float(brentq(h, grid[k], grid[k + 1], xtol=1e-12))
@@ -237,6 +239,83 @@ def mechanical_estimate(
     if not fit.mu_lo <= root <= fit.mu_hi:
         flag = f"extrapolated outside the sampled mu range {nodes}"
     return float(root), err, flag
+
+
+def _h(fit: PexFit, f_p_star: float, sigma: float, mu: float) -> float:
+    """h(mu) = 1/A(mu) - f_p* - p_ex(mu), whose root is mu* (module docstring)."""
+    return 1.0 / box_area(mu, sigma) - f_p_star - float(fit(mu))
+
+
+def root_side(fit: PexFit, f_p_star: float, sigma: float) -> int:
+    """Where the root of h lies against the node range: 0 inside, -1 below, +1 above.
+
+    Sign changes of h are looked for on 201 points of [mu_lo, mu_hi], as in
+    :func:`mechanical_estimate`; 1/A grows with mu, so h < 0 over the whole range puts
+    the root above it.
+    """
+    vals = np.array([_h(fit, f_p_star, sigma, m) for m in np.linspace(fit.mu_lo, fit.mu_hi, 201)])
+    if np.any(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0):
+        return 0
+    return 1 if vals[-1] < 0 else -1
+
+
+def extension_nodes(samples: MechanicalSamples, side: int, n_add: int = 2) -> tuple[float, ...]:
+    """``n_add`` nodes beyond the sampled range on ``side`` (-1 below, +1 above), at the
+    median node spacing, kept inside (0.05, 0.95) and rounded to 6 decimals.
+
+    >>> s = MechanicalSamples(np.array([0.3, 0.35, 0.4]), 10, 15.0, *[np.zeros(3)] * 4)
+    >>> extension_nodes(s, -1), extension_nodes(s, +1, 1)
+    ((0.25, 0.2), (0.45,))
+    """
+    mu = np.sort(samples.mu)
+    step = float(np.median(np.diff(mu)))
+    edge = mu[0] if side < 0 else mu[-1]
+    new = np.round(edge + side * step * np.arange(1, n_add + 1), 6)
+    return tuple(float(m) for m in new if 0.05 < m < 0.95)
+
+
+def sample_bracketing(
+    potential: EffectivePotential,
+    mu_nodes: tuple[float, ...],
+    template: MonteCarloParams,
+    f_p_star: float,
+    degree: int = 2,
+    max_rounds: int = 3,
+    n_blocks: int = 10,
+    progress: ProgressCallback | None = None,
+    n_workers: int = 1,
+) -> MechanicalSamples:
+    """:func:`sample_mechanical` on ``mu_nodes``, then nodes added until the root is inside.
+
+    The nodes must bracket the minimum they look for (issue 13): while the root of h at
+    ``f_p_star`` lies outside the sampled range (:func:`root_side` of the degree-
+    ``degree`` fit), two nodes at the node spacing are added beyond the edge on its side
+    (:func:`extension_nodes`), at most ``max_rounds`` times (0: the nodes as given).
+    Round k's chains take seed stream 100 + k, so the first nodes' results do not change.
+    """
+    samples = sample_mechanical(potential, mu_nodes, template, n_blocks, progress, n_workers)
+    for k in range(max_rounds):
+        side = root_side(fit_p_ex(samples, degree), f_p_star, template.sigma)
+        new = extension_nodes(samples, side) if side else ()
+        if not new:
+            break
+        more = sample_mechanical(
+            potential, new, template, n_blocks, progress, n_workers, stream=100 + k
+        )
+        samples = _merged(samples, more)
+    return samples
+
+
+def _merged(a: MechanicalSamples, b: MechanicalSamples) -> MechanicalSamples:
+    """The nodes of ``a`` and ``b`` together, in increasing mu."""
+    order = np.argsort(np.concatenate([a.mu, b.mu]), kind="stable")
+
+    def join(name: str) -> np.ndarray:
+        return np.concatenate([getattr(a, name), getattr(b, name)])[order]
+
+    return dataclasses.replace(
+        a, **{n: join(n) for n in ("mu", "du_dmu", "du_dmu_err", "n_samples", "vertex_acceptance")}
+    )
 
 
 def bracketing_nodes(mu_centre: float, half_width: float, n: int) -> tuple[float, ...]:
