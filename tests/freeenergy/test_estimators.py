@@ -223,11 +223,12 @@ def test_a_calibration_that_misses_its_target_is_flagged(ideal_curve: FreeEnergy
 
 @pytest.mark.parametrize(
     ("nodes", "added"),
-    [((0.45, 0.5, 0.55), (0.35, 0.4)), ((0.2, 0.25), (0.3, 0.35, 0.4, 0.45))],
+    [((0.45, 0.5, 0.55), (0.35, 0.4)), ((0.2, 0.25), (0.3, 0.35, 0.45, 0.55))],
 )
 def test_mechanical_nodes_are_extended_until_they_bracket_the_root(nodes, added) -> None:
     """The ideal gas's mu* (0.3572) below or above the given nodes: nodes are added on the
-    root's side, two a round, until it is inside; with no extension it is NaN, flagged."""
+    root's side, two a round at 2^k node spacings, until it is inside; with no extension
+    it is NaN, flagged."""
     params = FreeEnergyParams(
         n_v=30, estimators=("mechanical",), mechanical_mu=nodes, n_sweeps=10,
         n_tune_sweeps=5, record_every=2,

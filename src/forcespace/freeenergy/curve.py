@@ -105,8 +105,9 @@ class FreeEnergyParams(Params):
     # Monte Carlo (mechanical and NPT routes), see MonteCarloParams
     mechanical_mu: tuple[float, ...] = (0.27, 0.30, 0.33, 0.36, 0.39, 0.42, 0.45)
     mechanical_degree: int = 2
-    # rounds of two nodes added beyond the span where the root lies, until it is inside
-    # (mechanical.sample_bracketing); 0: the nodes as given (before 2026-12-17)
+    # rounds of two nodes added beyond the span where the root lies, 2^k spacings apart,
+    # until it is inside (mechanical.sample_bracketing); 0: the nodes as given (the
+    # behaviour before 2026-12-17)
     mechanical_extend: int = 3
     n_sweeps: int = 200  # production sweeps per NVT node (dU/dmu is self-averaging)
     n_tune_sweeps: int = 100  # tuning and equilibration sweeps before recording

@@ -259,17 +259,17 @@ def root_side(fit: PexFit, f_p_star: float, sigma: float) -> int:
     return 1 if vals[-1] < 0 else -1
 
 
-def extension_nodes(samples: MechanicalSamples, side: int, n_add: int = 2) -> tuple[float, ...]:
-    """``n_add`` nodes beyond the sampled range on ``side`` (-1 below, +1 above), at the
-    median node spacing, kept inside (0.05, 0.95) and rounded to 6 decimals.
+def extension_nodes(
+    samples: MechanicalSamples, side: int, step: float, n_add: int = 2
+) -> tuple[float, ...]:
+    """``n_add`` nodes ``step`` apart beyond the sampled range on ``side`` (-1 below, +1
+    above), kept inside (0.05, 0.95) and rounded to 6 decimals.
 
     >>> s = MechanicalSamples(np.array([0.3, 0.35, 0.4]), 10, 15.0, *[np.zeros(3)] * 4)
-    >>> extension_nodes(s, -1), extension_nodes(s, +1, 1)
-    ((0.25, 0.2), (0.45,))
+    >>> extension_nodes(s, -1, 0.05), extension_nodes(s, +1, 0.1, 1)
+    ((0.25, 0.2), (0.5,))
     """
-    mu = np.sort(samples.mu)
-    step = float(np.median(np.diff(mu)))
-    edge = mu[0] if side < 0 else mu[-1]
+    edge = float(np.min(samples.mu) if side < 0 else np.max(samples.mu))
     new = np.round(edge + side * step * np.arange(1, n_add + 1), 6)
     return tuple(float(m) for m in new if 0.05 < m < 0.95)
 
@@ -289,14 +289,16 @@ def sample_bracketing(
 
     The nodes must bracket the minimum they look for (issue 13): while the root of h at
     ``f_p_star`` lies outside the sampled range (:func:`root_side` of the degree-
-    ``degree`` fit), two nodes at the node spacing are added beyond the edge on its side
-    (:func:`extension_nodes`), at most ``max_rounds`` times (0: the nodes as given).
+    ``degree`` fit), two nodes are added beyond the edge on its side
+    (:func:`extension_nodes`), 2^k node spacings apart in round k (so three rounds reach
+    14 spacings beyond the edge), at most ``max_rounds`` times (0: the nodes as given).
     Round k's chains take seed stream 100 + k, so the first nodes' results do not change.
     """
     samples = sample_mechanical(potential, mu_nodes, template, n_blocks, progress, n_workers)
+    spacing = float(np.median(np.diff(np.sort(samples.mu))))
     for k in range(max_rounds):
         side = root_side(fit_p_ex(samples, degree), f_p_star, template.sigma)
-        new = extension_nodes(samples, side) if side else ()
+        new = extension_nodes(samples, side, spacing * 2**k) if side else ()
         if not new:
             break
         more = sample_mechanical(
