@@ -242,3 +242,24 @@ def test_mechanical_nodes_are_extended_until_they_bracket_the_root(nodes, added)
     assert np.isnan(fixed.mechanical_mu_star)
     side = "below" if nodes[0] > IDEAL else "above"
     assert fixed.mechanical_mu_star_flag.endswith(f"(mu* {side})")
+
+
+def test_a_root_where_h_falls_is_a_maximum_of_f_not_mu_star() -> None:
+    """h(mu) = 1/A - f_p* - p_ex with p_ex = 4e4/A^3 (x_scale 1) crosses zero upwards near
+    the ideal gas's 0.357 (a minimum of f) and downwards at 1/A = 0.005, mu = 0.728 (a
+    maximum). On nodes [0.6, 0.85] only the maximum is inside: no mu*, the minimum lies
+    below (where the extension looks); on [0.3, 0.85] mu* is the minimum."""
+    from scipy.optimize import brentq
+
+    from forcespace.freeenergy.mechanical import PexFit, mechanical_estimate, root_side
+
+    def fit(lo: float) -> PexFit:
+        return PexFit(np.array([4e4, 0.0]), np.zeros((2, 2)), 15.0, 1.0, lo, 0.85)
+
+    star, _, flag = mechanical_estimate(fit(0.6), 6.5e-4, 15.0)
+    assert np.isnan(star) and flag.endswith("(mu* below)")
+    assert root_side(fit(0.6), 6.5e-4, 15.0) == -1
+    star, _, flag = mechanical_estimate(fit(0.3), 6.5e-4, 15.0)
+    x = brentq(lambda x: x - 6.5e-4 - 4e4 * x**3, 1e-4, 2e-3)  # 1/A at the minimum
+    assert flag == "" and star == pytest.approx(1 / np.sqrt(1 + 1 / (x * 225)), abs=1e-9)
+    assert root_side(fit(0.3), 6.5e-4, 15.0) == 0

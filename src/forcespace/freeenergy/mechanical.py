@@ -10,7 +10,8 @@ with dU/dmu = sum_pairs grad V . D h, D = M' M^-1 (recorded by the Monte Carlo a
 
     p_ex(mu) = <dU/dmu> / (N A'(mu))   (= (1/N) d eps/dA, smooth; 0 for an ideal gas),
 
-the root mu* solves h(mu) = 1/A(mu) - f_p* - p_ex(mu) = 0. Fixed-box (NVT) runs at a
+the root mu* solves h(mu) = 1/A(mu) - f_p* - p_ex(mu) = 0 with dh/dmu > 0 (a root where
+h falls is a maximum of f, not mu*). Fixed-box (NVT) runs at a
 few nodes mu_k give p_ex(mu_k) with batch-mean errors; a weighted polynomial fit
 (degree <= 2) smooths them, and the root is found by brentq inside the node range.
 Its error is the fit's standard error of p_ex at mu* over |h'(mu*)|. A root outside
@@ -225,10 +226,10 @@ def mechanical_estimate(
 
     grid = np.linspace(lo, hi, 201)
     vals = np.array([h(m) for m in grid])
-    change = np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)
+    change = _upward_crossings(vals)
     nodes = f"[{fit.mu_lo:.4g}, {fit.mu_hi:.4g}]"
     if change.size == 0:
-        side = "above" if root_side(fit, f_p_star, sigma) > 0 else "below"
+        side = "below" if vals[0] > 0 else "above"
         return math.nan, math.nan, f"outside the sampled mu range {nodes} (mu* {side})"
     k = int(change[0])
     root = grid[k] if vals[k] == 0 else float(brentq(h, grid[k], grid[k + 1], xtol=1e-12))
@@ -246,17 +247,29 @@ def _h(fit: PexFit, f_p_star: float, sigma: float, mu: float) -> float:
     return 1.0 / box_area(mu, sigma) - f_p_star - float(fit(mu))
 
 
-def root_side(fit: PexFit, f_p_star: float, sigma: float) -> int:
-    """Where the root of h lies against the node range: 0 inside, -1 below, +1 above.
+def _upward_crossings(vals: FloatArray) -> NDArray[np.intp]:
+    """Indices k where h goes from <= 0 to > 0 (or from < 0 to >= 0) between k and k + 1.
 
-    Sign changes of h are looked for on 201 points of [mu_lo, mu_hi], as in
-    :func:`mechanical_estimate`; 1/A grows with mu, so h < 0 over the whole range puts
-    the root above it.
+    dF/dA = -N h, and A falls as mu grows, so f has a minimum where h crosses zero
+    upwards in mu and a maximum where it crosses downwards; only minima are mu*.
     """
-    vals = np.array([_h(fit, f_p_star, sigma, m) for m in np.linspace(fit.mu_lo, fit.mu_hi, 201)])
-    if np.any(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0):
+    a, b = vals[:-1], vals[1:]
+    return np.flatnonzero(((a <= 0) & (b > 0)) | ((a < 0) & (b >= 0)))
+
+
+def root_side(fit: PexFit, f_p_star: float, sigma: float) -> int:
+    """Where the minimum of f lies against the node range: 0 inside, -1 below, +1 above.
+
+    Upward zero crossings of h (:func:`_upward_crossings`) are looked for on 201 points
+    of [mu_lo, mu_hi], as in :func:`mechanical_estimate`. Without one, h > 0 at the low
+    edge leaves a minimum below the range (h < 0 as mu -> 0, where 1/A -> 0), and
+    otherwise h < 0 at the high edge leaves one above it (1/A -> inf as mu -> 1).
+    """
+    grid = np.linspace(fit.mu_lo, fit.mu_hi, 201)
+    vals = np.array([_h(fit, f_p_star, sigma, m) for m in grid])
+    if _upward_crossings(vals).size:
         return 0
-    return 1 if vals[-1] < 0 else -1
+    return -1 if vals[0] > 0 else 1
 
 
 def extension_nodes(
