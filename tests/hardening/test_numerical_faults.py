@@ -118,6 +118,10 @@ def test_a_single_long_step_is_not_enough() -> None:
         _feed(watch, np.full(300, 0.1001), 100.0 + np.arange(300), step0=101)
 
 
+#: forcespace's lubrication choices before LF_DEM's became the defaults (docs/lfdem.md)
+FORMER_LUBRICATION = {"lubrication_stress": "dipole", "lubrication_distance": "centre"}
+
+
 def test_simulate_jams_dense_packing_under_high_stress() -> None:
     """N = 40 at phi = 0.82 under sigma = 1000 stops flowing near strain 0.11 (implicit
     springs: the step grows as the packing stops): a ShearJammedError, in seconds."""
@@ -134,10 +138,12 @@ def test_simulate_jams_dense_packing_under_high_stress() -> None:
 @pytest.mark.slow
 def test_simulate_jams_with_explicit_springs() -> None:
     """The same packing with LF_DEM's explicit springs: jammed at strain 0.148 after
-    about 13,000 steps (30-50 s on a loaded 2-core machine)."""
+    about 13,000 steps (30-50 s on a loaded 2-core machine). The detector is what is
+    tested, on a trajectory known to jam, so the run keeps forcespace's former
+    lubrication choices (with LF_DEM's, the defaults since 2026-12-17, it jams at 0.144)."""
     params = SuspensionParams(
         n_particles=40, phi=0.82, sigma=1000.0, disp_max=0.02, equilibration_strain=1.0,
-        n_snapshots=1, solver="qdldl", seed=0,
+        n_snapshots=1, solver="qdldl", seed=0, **FORMER_LUBRICATION,
     )  # fmt: skip
     start = time.monotonic()
     with pytest.raises(ShearJammedError, match=r"shear jammed at strain 0\.148"):
@@ -148,10 +154,12 @@ def test_simulate_jams_with_explicit_springs() -> None:
 @pytest.mark.slow
 def test_simulate_jams_at_the_issue_point() -> None:
     """(0.80, 100), N = 40, seed 1: flows to strain 0.46, then creeps at about 1e-2 of its
-    mean rate; ends with ShearJammedError (about 90,000 steps, a few minutes)."""
+    mean rate; ends with ShearJammedError (about 90,000 steps, a few minutes). With
+    forcespace's former lubrication choices, as this trajectory was found: with LF_DEM's
+    (the defaults since 2026-12-17) the same start flows through the whole strain."""
     params = SuspensionParams(
         n_particles=40, phi=0.8, sigma=100.0, disp_max=0.02, equilibration_strain=1.0,
-        n_snapshots=1, record_interval=20, solver="qdldl", seed=1,
+        n_snapshots=1, record_interval=20, solver="qdldl", seed=1, **FORMER_LUBRICATION,
     )  # fmt: skip
     with pytest.raises(ShearJammedError, match=r"shear jammed at strain 0\.4"):
         simulate(params)
