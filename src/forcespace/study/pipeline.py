@@ -388,7 +388,7 @@ PIPELINE: tuple[Stage, ...] = (
         params=MonteCarloParams,
     ),
     Stage(
-        "freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy, version=2,
+        "freeenergy", "freeenergy", ("refine", "tile"), "point", compute_freeenergy, version=3,
         params=FreeEnergyParams,
     ),
     Stage(
