@@ -89,3 +89,22 @@ def test_run_accepts_a_shipped_study_name(tmp_path: Path, monkeypatch, capsys) -
     assert captured.out.splitlines()[-1].startswith("tiny: ")
     assert f"results under {tmp_path.resolve() / 'tiny'}" in captured.err
     assert list(tmp_path.iterdir()) == []  # a dry run writes nothing
+
+
+def test_a_study_copy_that_differs_only_in_comments_is_the_same_study(tmp_path) -> None:
+    """keep_study_file(replace=False), as `forcespace demo` calls it: a root whose
+    study.toml differs from the study only in comments (the demo's file after an upgrade
+    that reworded them) is replaced; one with other tables is refused."""
+    from forcespace.commands._config import keep_study_file
+    from forcespace.errors import ParameterError
+
+    study = tmp_path / "s.toml"
+    study.write_text('# new wording\nname = "x"\n\n[grid]\npoints = [[0.7, 1]]\n')
+    root = tmp_path / "root"
+    root.mkdir()
+    (root / "study.toml").write_text('name = "x"  # old\n[grid]\npoints = [[0.7, 1.0]]\n')
+    copy = keep_study_file(study, root, replace=False)
+    assert copy.read_text() == study.read_text()
+    (root / "study.toml").write_text('name = "x"\n[grid]\npoints = [[0.8, 1]]\n')
+    with pytest.raises(ParameterError, match="holds another study"):
+        keep_study_file(study, root, replace=False)

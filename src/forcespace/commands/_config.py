@@ -45,15 +45,18 @@ def keep_study_file(study_file: str | Path, root: str | Path, *, replace: bool =
 
     If a different study file is already there, ``replace=True`` overwrites it (a
     study edited and run again in the same root) and ``replace=False`` raises
-    :class:`ParameterError` (a folder that belongs to another study).
+    :class:`ParameterError` (a folder that belongs to another study), unless the two
+    differ only in comments and layout (the same TOML tables: e.g. the built-in demo's
+    file after an upgrade that only reworded its comments), which is replaced.
     """
     root = Path(root)
     target = root / STUDY_COPY
     text = Path(study_file).read_text(encoding="utf-8")
     if target.is_file():
-        if target.read_text(encoding="utf-8") == text:
+        old = target.read_text(encoding="utf-8")
+        if old == text:
             return target
-        if not replace:
+        if not replace and not _same_tables(old, text):
             raise ParameterError(
                 f"{target} holds another study; choose another --root or remove that folder"
             )
@@ -62,6 +65,14 @@ def keep_study_file(study_file: str | Path, root: str | Path, *, replace: bool =
     tmp.write_text(text, encoding="utf-8")
     tmp.replace(target)
     return target
+
+
+def _same_tables(a: str, b: str) -> bool:
+    """Whether two TOML texts hold the same data (False if either does not parse)."""
+    try:
+        return tomllib.loads(a) == tomllib.loads(b)
+    except tomllib.TOMLDecodeError:
+        return False
 
 
 def check_output(path: str | Path, *, folder: bool = False) -> Path:
