@@ -204,7 +204,8 @@ def mechanical_mu_star(
 ) -> tuple[float, float]:
     """Root of h(mu) = 1/A - f_p* - p_ex(mu) in the node range (widened by ``extrapolate``).
 
-    Returns (mu*, error); (NaN, NaN) if h has no sign change there.
+    Returns (mu*, error); (NaN, NaN) if h has no upward zero crossing (no minimum of f)
+    there.
     """
     return mechanical_estimate(fit, f_p_star, sigma, extrapolate)[:2]
 
@@ -215,8 +216,9 @@ def mechanical_estimate(
     """(mu*, error, flag) of :func:`mechanical_mu_star`; the flag is "" when mu* is fine.
 
     Otherwise it says why: "outside the sampled mu range [lo, hi]" (with the side the
-    root lies on) when h keeps its sign over the range, "extrapolated ..." when a
-    widened range (``extrapolate`` > 0) found it beyond the nodes.
+    minimum lies on, :func:`_outside_side`) when h has no upward zero crossing over the
+    range, "extrapolated ..." when a widened range (``extrapolate`` > 0) found it beyond
+    the nodes.
     """
     lo = max(fit.mu_lo - extrapolate, 1e-3)
     hi = min(fit.mu_hi + extrapolate, 0.999)
@@ -224,12 +226,11 @@ def mechanical_estimate(
     def h(m: float) -> float:
         return _h(fit, f_p_star, sigma, m)
 
-    grid = np.linspace(lo, hi, 201)
-    vals = np.array([h(m) for m in grid])
+    grid, vals = _h_grid(fit, f_p_star, sigma, lo, hi)
     change = _upward_crossings(vals)
     nodes = f"[{fit.mu_lo:.4g}, {fit.mu_hi:.4g}]"
     if change.size == 0:
-        side = "below" if vals[0] > 0 else "above"
+        side = "below" if _outside_side(vals) < 0 else "above"
         return math.nan, math.nan, f"outside the sampled mu range {nodes} (mu* {side})"
     k = int(change[0])
     root = grid[k] if vals[k] == 0 else float(brentq(h, grid[k], grid[k + 1], xtol=1e-12))
@@ -247,6 +248,21 @@ def _h(fit: PexFit, f_p_star: float, sigma: float, mu: float) -> float:
     return 1.0 / box_area(mu, sigma) - f_p_star - float(fit(mu))
 
 
+def _h_grid(
+    fit: PexFit, f_p_star: float, sigma: float, lo: float, hi: float
+) -> tuple[FloatArray, FloatArray]:
+    """h on the 201 points of [lo, hi] where its zero crossings are looked for."""
+    grid = np.linspace(lo, hi, 201)
+    return grid, np.array([_h(fit, f_p_star, sigma, m) for m in grid])
+
+
+def _outside_side(vals: FloatArray) -> int:
+    """Where f's minimum lies when h (on increasing mu) has no upward zero crossing:
+    -1 below the range if h > 0 at its low edge (h < 0 as mu -> 0, where 1/A -> 0),
+    otherwise +1 above it (h < 0 at the high edge, and 1/A -> inf as mu -> 1)."""
+    return -1 if vals[0] > 0 else 1
+
+
 def _upward_crossings(vals: FloatArray) -> NDArray[np.intp]:
     """Indices k where h goes from <= 0 to > 0 (or from < 0 to >= 0) between k and k + 1.
 
@@ -260,16 +276,11 @@ def _upward_crossings(vals: FloatArray) -> NDArray[np.intp]:
 def root_side(fit: PexFit, f_p_star: float, sigma: float) -> int:
     """Where the minimum of f lies against the node range: 0 inside, -1 below, +1 above.
 
-    Upward zero crossings of h (:func:`_upward_crossings`) are looked for on 201 points
-    of [mu_lo, mu_hi], as in :func:`mechanical_estimate`. Without one, h > 0 at the low
-    edge leaves a minimum below the range (h < 0 as mu -> 0, where 1/A -> 0), and
-    otherwise h < 0 at the high edge leaves one above it (1/A -> inf as mu -> 1).
+    Upward zero crossings of h (:func:`_upward_crossings`) are looked for on the grid of
+    :func:`mechanical_estimate` over [mu_lo, mu_hi]; without one, :func:`_outside_side`.
     """
-    grid = np.linspace(fit.mu_lo, fit.mu_hi, 201)
-    vals = np.array([_h(fit, f_p_star, sigma, m) for m in grid])
-    if _upward_crossings(vals).size:
-        return 0
-    return -1 if vals[0] > 0 else 1
+    vals = _h_grid(fit, f_p_star, sigma, fit.mu_lo, fit.mu_hi)[1]
+    return 0 if _upward_crossings(vals).size else _outside_side(vals)
 
 
 def extension_nodes(
